@@ -1,0 +1,38 @@
+# The simulation of Section V of Morin & Samson: the TF law (24) without pre-compensation of
+# eta_r_dot, gamma* = pi/3, k_g = 1, k_eta = 3, the Section V transverse function, and the
+# paper's table of reference velocities (row 3 read as 0.4 - 0.05 (t - 13): see the README).
+name: paper_section5
+description: >
+  Section V of the paper on the exact kinematic model: forward motion with a ramped turn,
+  straight line, turn in place, lateral motion, reversing turns, rest.
+duration: 60.0
+control_rate_hz: 2000.0      # RK4 step 0.5 ms (1 kHz agrees to 0.1 %: README)
+control_mode: continuous    # the paper's continuous-time feedback
+seed: 0
+plant:
+  type: kinematic
+controller:
+  gamma: 1.0471975511965976   # pi/3
+  k_g: 1.0
+  k_eta: 3.0
+  variant: section5
+  tf: {eps: 1.0, eps31: 0.4, eps32: 0.8, eps54: 0.4, d2: 2.0, d3: 1.0}
+reference:
+  beta: 0.01
+  g0: [0.0, 0.0, 0.0]
+  table:   # v_r(t) = v + dv_dt (t - t0) on [t0, t1): (m/s, m/s, rad/s)
+    - {t0: 0.0,  t1: 5.0,  v: [0.0, 0.0, 0.0]}
+    - {t0: 5.0,  t1: 13.0, v: [0.6, 0.0, 0.0],  dv_dt: [0.0, 0.0, 0.05]}
+    - {t0: 13.0, t1: 21.0, v: [0.6, 0.0, 0.4],  dv_dt: [0.0, 0.0, -0.05]}
+    - {t0: 21.0, t1: 28.0, v: [0.8, 0.0, 0.0]}
+    - {t0: 28.0, t1: 37.0, v: [0.0, 0.0, 0.4]}
+    - {t0: 37.0, t1: 45.0, v: [0.0, -0.5, 0.0]}
+    - {t0: 45.0, t1: 51.0, v: [-1.5, 0.0, 0.6]}
+    - {t0: 51.0, t1: 55.0, v: [-1.5, 0.0, -0.6]}
+    - {t0: 55.0, t1: 60.0, v: [0.0, 0.0, 0.0]}
+initial:
+  g: [0.0, 0.0, 0.0]
+  phi: nominal
+outputs:
+  record_rate_hz: 100.0
+  figures: true

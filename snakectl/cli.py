@@ -1,0 +1,119 @@
+"""The command line: ``snakectl run SCENARIO... [--out DIR] [--set key=value ...]``.
+
+Exit status: 0 when every run completed, 1 when a run stopped early (its folder still holds
+what it recorded and a summary saying why), 2 for input that cannot be run (a missing or
+malformed scenario, an unknown key, a value out of range, a singular initial shape): then a
+one-paragraph message names the file, the key and the fix, and no run folder is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import yaml
+
+from snakectl.errors import ScenarioError
+
+EXIT_OK = 0
+EXIT_RUN_STOPPED = 1
+EXIT_BAD_INPUT = 2
+
+
+def _parse_sets(items: list[str]) -> dict:
+    out = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise ScenarioError(
+                "--set",
+                item,
+                "an override must be written key=value.",
+                "write e.g. --set control_rate_hz=1000.",
+            )
+        try:
+            out[key] = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            out[key] = raw
+    return out
+
+
+class _Progress:
+    """A one-line progress bar on a terminal; silent otherwise."""
+
+    def __init__(self, label: str):
+        self.label = label
+        self.on = sys.stderr.isatty()
+
+    def __call__(self, k: int, n: int) -> None:
+        if self.on:
+            frac = k / max(1, n - 1)
+            bar = "#" * int(30 * frac)
+            sys.stderr.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}%")
+            sys.stderr.flush()
+
+    def done(self) -> None:
+        if self.on:
+            sys.stderr.write("\r" + " " * (len(self.label) + 40) + "\r")
+
+
+def _cmd_run(args) -> int:
+    from snakectl.runner import run_scenario
+    from snakectl.scenario import load_scenario
+
+    overrides = _parse_sets(args.set or [])
+    scenarios = [load_scenario(p, overrides) for p in args.scenarios]
+    status = EXIT_OK
+    for scen in scenarios:
+        if args.out is None:
+            out = Path("runs") / scen.spec.name
+        elif len(scenarios) == 1:
+            out = Path(args.out)
+        else:
+            out = Path(args.out) / scen.spec.name
+        bar = _Progress(scen.spec.name)
+        outcome = run_scenario(scen, out, progress=bar)
+        bar.done()
+        s = outcome.summary
+        m = s["metrics"]
+        state = "completed" if s["completed"] else f"STOPPED ({s['stop_message']})"
+        print(
+            f"{scen.spec.name}: {state}; t = {s['duration_s']:.3f} s; "
+            f"max ||z|| = {m['z_norm_max']:.4g}; max position error = {m['position_error_max_m']:.4g} m; "
+            f"|phi| max = {m['phi_abs_max_rad']:.3f} rad; "
+            f"min |phi1 - phi2| = {m['phi_gap_min_rad']:.3f} rad; "
+            f"wall {s['timing']['wall_s']:.2f} s -> {out}"
+        )
+        if not s["completed"]:
+            status = EXIT_RUN_STOPPED
+    return status
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="snakectl", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run scenarios headless and write their run folders")
+    r.add_argument("scenarios", nargs="+", help="scenario YAML files")
+    r.add_argument("--out", help="run folder (one scenario) or parent folder (several); default runs/NAME")
+    r.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a scenario key, dotted (e.g. controller.k_g=2); repeatable",
+    )
+    r.set_defaults(func=_cmd_run)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ScenarioError as exc:
+        print(exc.message, file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,172 @@
+"""The exact kinematic model (9)-(10): the paper's own setting.
+
+Under a zero-order hold the joint rate u is constant over the period, so the shape moves
+exactly linearly, ``phi(t) = phi0 + u t``, and the body velocity is the known function of time
+``v(t) = A_phi(phi(t))^-1 u``. The pose then solves ``g_dot = X(g) C v(t)``, integrated by
+classical RK4 on sub-steps small enough that the shape turns by at most
+``max_phi_step`` (default 5 mrad) per sub-step; a test measures the resulting accuracy against
+a tight adaptive solver.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from snakectl._jit import jit
+from snakectl.kinematics import det_A_phi
+from snakectl.plants.base import STATE_SIZE, PlantError
+
+#: Largest joint-angle change per RK4 sub-step, rad.
+_MAX_PHI_STEP = 5e-3
+#: |det A_phi| below this is treated as a singular shape.
+_DET_FLOOR = 1e-9
+
+
+@jit
+def _pose_rate(theta, phi, u, gamma):
+    a00 = math.sin(phi[0])
+    a01 = -1.0 - math.cos(phi[0])
+    a10 = -math.sin(phi[1])
+    a11 = 1.0 + math.cos(phi[1])
+    det = a00 * a11 - a01 * a10
+    vl = (a11 * u[0] - a01 * u[1]) / det
+    vth = (-a10 * u[0] + a00 * u[1]) / det
+    psi = theta - gamma
+    return vl * math.cos(psi), vl * math.sin(psi), vth
+
+
+@jit
+def _crosses(a, b, c):
+    """Does the segment [a, b] (any order) contain a point of c + 2 pi Z?"""
+    lo = min(a, b)
+    hi = max(a, b)
+    two_pi = 2.0 * math.pi
+    return math.floor((hi - c) / two_pi) >= math.ceil((lo - c) / two_pi)
+
+
+@jit
+def crosses_singularity(phi0, u, dt):
+    """Whether the straight shape path phi0 + u t, t in [0, dt], meets a singular shape.
+
+    The singular shapes of A_phi are phi1 - phi2 in 2 pi Z and phi_i in pi + 2 pi Z
+    (det A_phi = 4 sin((phi1 - phi2)/2) cos(phi1/2) cos(phi2/2)). Each is a level set of a
+    function linear in t, so crossing it is decided exactly, including between RK4 nodes.
+    """
+    d0 = phi0[0] - phi0[1]
+    d1 = d0 + (u[0] - u[1]) * dt
+    if _crosses(d0, d1, 0.0):
+        return True
+    for i in range(2):
+        if _crosses(phi0[i], phi0[i] + u[i] * dt, math.pi):
+            return True
+    return False
+
+
+@jit
+def integrate_hold(state, u, dt, gamma, max_phi_step):
+    """Advance ``state = (x, y, theta, phi1, phi2, phi1_dot, phi2_dot)`` in place.
+
+    Parameters
+    ----------
+    state : ndarray, shape (7,)
+        Measurement-layout state; updated in place.
+    u : ndarray, shape (2,)
+        Joint rates held over the period, rad/s.
+    dt : float
+        Period, s.
+    gamma : float
+        gamma*, rad.
+    max_phi_step : float
+        Largest joint-angle change per RK4 sub-step, rad.
+
+    Returns
+    -------
+    float
+        The smallest |det A_phi| met at the RK4 nodes; 0 if the shape path meets a singular
+        shape anywhere in the period (the state is then left unchanged).
+    """
+    umax = max(abs(u[0]), abs(u[1]))
+    n = max(1, int(math.ceil(umax * dt / max_phi_step)))  # noqa: RUF046 (numba typing)
+    h = dt / n
+    x, y, th = state[0], state[1], state[2]
+    phi0 = state[3:5].copy()
+    if crosses_singularity(phi0, u, dt):
+        return 0.0
+    p = np.empty(2)
+    det_min = abs(det_A_phi(phi0))
+    for i in range(n):
+        t0 = i * h
+        p[:] = phi0 + u * t0
+        k1x, k1y, k1t = _pose_rate(th, p, u, gamma)
+        p[:] = phi0 + u * (t0 + 0.5 * h)
+        dm = abs(det_A_phi(p))
+        if dm < det_min:
+            det_min = dm
+        if dm < _DET_FLOOR:
+            return 0.0
+        k2x, k2y, k2t = _pose_rate(th + 0.5 * h * k1t, p, u, gamma)
+        k3x, k3y, k3t = _pose_rate(th + 0.5 * h * k2t, p, u, gamma)
+        p[:] = phi0 + u * (t0 + h)
+        dm = abs(det_A_phi(p))
+        if dm < det_min:
+            det_min = dm
+        if dm < _DET_FLOOR:
+            return 0.0
+        k4x, k4y, k4t = _pose_rate(th + h * k3t, p, u, gamma)
+        x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+        y += h / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
+        th += h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
+    state[0] = x
+    state[1] = y
+    state[2] = th
+    state[3:5] = phi0 + u * dt
+    state[5:7] = u
+    return det_min
+
+
+class KinematicPlant:
+    """The kinematic model (9)-(10) under a zero-order hold of the joint rates.
+
+    Parameters
+    ----------
+    gamma : float
+        gamma*, rad (fixes where R_c sits on the mid-segment).
+    max_phi_step : float, optional
+        Largest joint-angle change per RK4 sub-step, rad.
+    """
+
+    name = "kinematic"
+
+    def __init__(self, gamma: float, max_phi_step: float = _MAX_PHI_STEP):
+        self.gamma = float(gamma)
+        self.max_phi_step = float(max_phi_step)
+        self._state = np.zeros(STATE_SIZE)
+        self.time = 0.0
+
+    def reset(self, g0, phi0) -> None:
+        self._state[:3] = g0
+        self._state[3:5] = phi0
+        self._state[5:7] = 0.0
+        self.time = 0.0
+        if abs(det_A_phi(self._state[3:5])) < _DET_FLOOR:
+            raise PlantError("singular_shape", f"initial shape phi={tuple(phi0)} is singular")
+
+    def observe(self, out) -> None:
+        out[:] = self._state
+
+    def step(self, phi_dot_cmd, dt) -> None:
+        det_min = integrate_hold(self._state, phi_dot_cmd, dt, self.gamma, self.max_phi_step)
+        self.time += dt
+        if det_min < _DET_FLOOR:
+            raise PlantError(
+                "singular_shape",
+                f"the shape reached a singularity (det A_phi ~ 0) during t in "
+                f"[{self.time - dt:.4f}, {self.time:.4f}] s",
+            )
+        if not np.all(np.isfinite(self._state)):
+            raise PlantError("non_finite", f"the state became non-finite at t = {self.time:.4f} s")
+
+
+__all__ = ["KinematicPlant", "integrate_hold"]

@@ -1,0 +1,213 @@
+"""Reference motion: a piecewise-linear table of v_r(t), the frame g_r, and eta_r of (36).
+
+Each row of the table holds on ``[t0, t1)`` and gives the reference body velocity
+``v_r(t) = v + dv_dt (t - t0)`` (m/s, m/s, rad/s); this is enough to write the table of
+Section V exactly. The frame obeys ``g_r_dot = X(g_r) v_r``: its angle is a quadratic in t per
+row, integrated exactly, and its position is integrated by 5-point Gauss-Legendre quadrature on
+every sample interval (split at row boundaries), whose error on these analytic integrands is at
+rounding level for sample intervals of a few milliseconds.
+
+The reference shape follows (36) with the regularisation of Section V::
+
+    rho   = theta_r_dot v_r1 / (v_r1^2 + beta)
+    eta_r = (tan gamma* + rho / cos gamma*, -tan gamma* + rho / cos gamma*)
+
+and ``eta_r_dot`` is its exact derivative inside a row (eta_r jumps where v_r does).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(5)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One row of the reference table.
+
+    Attributes
+    ----------
+    t0, t1 : float
+        Start and end time, s.
+    v : tuple of float
+        v_r at t0 (m/s, m/s, rad/s).
+    dv_dt : tuple of float
+        Slope of v_r on the row (m/s^2, m/s^2, rad/s^2).
+    """
+
+    t0: float
+    t1: float
+    v: tuple[float, float, float]
+    dv_dt: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class ReferenceSamples:
+    """The reference sampled on a time grid; arrays indexed by sample.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Times, s.
+    g_r : ndarray, shape (n, 3)
+        Reference frame (m, m, rad).
+    v_r : ndarray, shape (n, 3)
+        Body velocity (m/s, m/s, rad/s).
+    eta_r, eta_r_dot : ndarray, shape (n, 2)
+        Reference shape and its rate (1/s).
+    row : ndarray, shape (n,)
+        Index of the table row each sample falls in.
+    """
+
+    t: np.ndarray
+    g_r: np.ndarray
+    v_r: np.ndarray
+    eta_r: np.ndarray
+    eta_r_dot: np.ndarray
+    row: np.ndarray
+
+    @property
+    def phi_r(self) -> np.ndarray:
+        """Reference joint angles 2 atan(eta_r), shape (n, 2), rad."""
+        return 2.0 * np.arctan(self.eta_r)
+
+
+class Reference:
+    """A piecewise-linear velocity table with the reference shape of (36).
+
+    Parameters
+    ----------
+    segments : sequence of Segment
+        Contiguous rows starting at t = 0.
+    gamma : float
+        gamma*, rad.
+    beta : float
+        Regularisation of theta_r_dot / v_r1, (m/s)^2.
+    g0 : array_like, shape (3,)
+        g_r(0) (m, m, rad).
+    """
+
+    def __init__(self, segments, gamma, beta, g0=(0.0, 0.0, 0.0)):
+        if not segments:
+            raise ValueError("the reference table has no rows")
+        t = 0.0
+        for k, s in enumerate(segments):
+            if abs(s.t0 - t) > 1e-12:
+                raise ValueError(f"row {k} starts at t0={s.t0} but the previous row ends at {t}")
+            if not s.t1 > s.t0:
+                raise ValueError(f"row {k} has t1={s.t1} <= t0={s.t0}")
+            t = s.t1
+        if not beta > 0.0:
+            raise ValueError(f"beta must be positive, got {beta}")
+        self.segments = tuple(segments)
+        self.gamma = float(gamma)
+        self.beta = float(beta)
+        self.g0 = np.asarray(g0, dtype=float)
+        self._t0 = np.array([s.t0 for s in segments])
+        self._v = np.array([s.v for s in segments], dtype=float)
+        self._dv = np.array([s.dv_dt for s in segments], dtype=float)
+        # theta_r at each row start, exact
+        dur = np.array([s.t1 - s.t0 for s in segments])
+        dth = self._v[:, 2] * dur + 0.5 * self._dv[:, 2] * dur**2
+        self._theta_start = self.g0[2] + np.concatenate([[0.0], np.cumsum(dth)[:-1]])
+
+    @property
+    def end_time(self) -> float:
+        """End of the last row, s."""
+        return self.segments[-1].t1
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """Interior row boundaries, s."""
+        return np.array([s.t0 for s in self.segments[1:]])
+
+    def row_of(self, t, limit="right"):
+        """Index of the row holding at each t.
+
+        Rows are right-open, so at a boundary the next row holds (``limit="right"``);
+        ``limit="left"`` gives the row that ends there (the left limit). Times past the end
+        belong to the last row.
+        """
+        t = np.asarray(t, dtype=float)
+        side = "right" if limit == "right" else "left"
+        return np.clip(np.searchsorted(self._t0, t, side=side) - 1, 0, len(self.segments) - 1)
+
+    def velocity(self, t, limit="right"):
+        """v_r(t) and its slope, shape (..., 3) each (``limit``: see :meth:`row_of`)."""
+        k = self.row_of(t, limit)
+        tau = np.asarray(t, float) - self._t0[k]
+        return self._v[k] + self._dv[k] * tau[..., None], self._dv[k]
+
+    def theta(self, t):
+        """theta_r(t), exact, rad."""
+        k = self.row_of(t)
+        tau = np.asarray(t, float) - self._t0[k]
+        return self._theta_start[k] + self._v[k, 2] * tau + 0.5 * self._dv[k, 2] * tau**2
+
+    def shape(self, t, limit="right"):
+        """eta_r(t) and eta_r_dot(t), shape (..., 2) each (``limit``: see :meth:`row_of`)."""
+        v, dv = self.velocity(t, limit)
+        u, w = v[..., 0], v[..., 2]
+        du, dw = dv[..., 0], dv[..., 2]
+        den = u * u + self.beta
+        rho = w * u / den
+        rho_dot = (dw * u + w * du) / den - w * u * 2.0 * u * du / den**2
+        tg = math.tan(self.gamma)
+        cg = math.cos(self.gamma)
+        eta = np.stack([tg + rho / cg, -tg + rho / cg], axis=-1)
+        eta_dot = np.stack([rho_dot / cg, rho_dot / cg], axis=-1)
+        return eta, eta_dot
+
+    def sample(self, t, limit="right") -> ReferenceSamples:
+        """The reference on an increasing time grid starting at 0.
+
+        Parameters
+        ----------
+        t : array_like, shape (n,)
+            Increasing times, s, with t[0] = 0.
+        limit : {"right", "left"}
+            Which side of a row boundary v_r, eta_r and eta_r_dot are taken from (g_r is
+            continuous). An integrator stage that ends a step exactly at a boundary needs the
+            left limit.
+
+        Returns
+        -------
+        ReferenceSamples
+        """
+        t = np.asarray(t, dtype=float)
+        if t.ndim != 1 or t.size == 0 or t[0] != 0.0 or np.any(np.diff(t) <= 0):
+            raise ValueError("sample times must be increasing and start at 0")
+        knots = np.union1d(t, self.breakpoints[self.breakpoints < t[-1]])
+        a, b = knots[:-1], knots[1:]
+        mid, half = 0.5 * (a + b), 0.5 * (b - a)
+        # evaluate each sub-interval inside the row its midpoint falls in
+        k = self.row_of(mid)
+        nodes = mid[:, None] + half[:, None] * _GL_NODES[None, :]
+        tau = nodes - self._t0[k][:, None]
+        v = self._v[k][:, None, :] + self._dv[k][:, None, :] * tau[..., None]
+        th = (
+            self._theta_start[k][:, None]
+            + self._v[k, 2][:, None] * tau
+            + 0.5 * self._dv[k, 2][:, None] * tau**2
+        )
+        c, s = np.cos(th), np.sin(th)
+        vx = c * v[..., 0] - s * v[..., 1]
+        vy = s * v[..., 0] + c * v[..., 1]
+        dx = half * (vx @ _GL_WEIGHTS)
+        dy = half * (vy @ _GL_WEIGHTS)
+        x = self.g0[0] + np.concatenate([[0.0], np.cumsum(dx)])
+        y = self.g0[1] + np.concatenate([[0.0], np.cumsum(dy)])
+        idx = np.searchsorted(knots, t)
+        g_r = np.stack([x[idx], y[idx], self.theta(t)], axis=1)
+        vel, _ = self.velocity(t, limit)
+        eta, eta_dot = self.shape(t, limit)
+        return ReferenceSamples(
+            t=t, g_r=g_r, v_r=vel, eta_r=eta, eta_r_dot=eta_dot, row=self.row_of(t, limit)
+        )
+
+
+__all__ = ["Reference", "ReferenceSamples", "Segment"]

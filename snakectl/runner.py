@@ -1,0 +1,237 @@
+"""From a scenario to a run folder: build the pieces, run the loop, write the results.
+
+A run folder holds ``summary.json`` (written last, so a folder without it is not a result),
+``timeseries.npz`` (at the scenario's record rate) and the figures. The summary of a run that
+stopped early says ``completed: false`` with the reason; what was recorded up to that point
+is kept.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import sys
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+from snakectl import figures
+from snakectl.certificate import margins_along
+from snakectl.continuous import run_continuous
+from snakectl.controller import TFController, initial_alpha
+from snakectl.errors import ScenarioError
+from snakectl.loop import RunResult, StopConditions, run_loop
+from snakectl.metrics import heading_error, position_error, summary_metrics
+from snakectl.plants import KinematicPlant, PlantError
+from snakectl.scenario import Scenario
+
+
+@dataclass
+class RunOutcome:
+    """What :func:`run_scenario` returns.
+
+    Attributes
+    ----------
+    summary : dict
+        The content of ``summary.json``.
+    result : RunResult
+        The in-memory history at the control rate.
+    out_dir : Path
+    """
+
+    summary: dict
+    result: RunResult
+    out_dir: Path
+
+
+def build_plant(scen: Scenario):
+    """The plant a scenario asks for, reset to its initial state."""
+    spec = scen.spec.plant
+    plant = KinematicPlant(scen.spec.controller.gamma, max_phi_step=spec.max_phi_step)
+    try:
+        plant.reset(np.asarray(scen.spec.initial.g, float), scen.initial_phi())
+    except PlantError as exc:
+        raise ScenarioError(
+            str(scen.path), "initial.phi", str(exc) + ".", "choose a non-singular initial shape."
+        ) from None
+    return plant
+
+
+def simulate(scen: Scenario, progress=None) -> tuple[RunResult, dict]:
+    """Run a scenario's closed loop in memory.
+
+    Returns
+    -------
+    result : RunResult
+    init : dict
+        How alpha(0) was chosen: ``alpha0`` and ``z_norm0``.
+    """
+    cfg = scen.controller_config()
+    ref = scen.reference()
+    t = np.arange(scen.n_steps) * scen.dt
+    samples = ref.sample(t) if scen.spec.control_mode == "zoh" else ref.sample(t[:1])
+    plant = build_plant(scen)
+    g0 = np.asarray(scen.spec.initial.g, float)
+    alpha0, z0 = initial_alpha(g0, scen.initial_phi(), samples.g_r[0], samples.eta_r[0], cfg)
+    stop = StopConditions(singular_margin=scen.spec.stop.singular_margin)
+    if scen.spec.control_mode == "continuous":
+        result = run_continuous(
+            ref, cfg, g0, scen.initial_phi(), alpha0, scen.dt, scen.n_steps, stop=stop, progress=progress
+        )
+    else:
+        ctl = TFController(cfg, alpha0)
+        result = run_loop(plant, ctl, samples, scen.dt, stop=stop, progress=progress)
+    return result, {"alpha0": alpha0.tolist(), "z_norm0": z0, "method": "argmin ||z(0)||"}
+
+
+def _versions() -> dict:
+    out = {"python": platform.python_version()}
+    for pkg in ("snakectl", "numpy", "numba", "scipy", "mujoco", "rerun-sdk"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def _record_indices(result: RunResult, dt: float, rate_hz: float) -> np.ndarray:
+    stride = max(1, round(1.0 / (rate_hz * dt)))
+    idx = np.arange(0, result.t.size, stride)
+    if idx[-1] != result.t.size - 1:
+        idx = np.append(idx, result.t.size - 1)
+    return idx
+
+
+def timeseries(result: RunResult, scen: Scenario, idx: np.ndarray) -> dict[str, np.ndarray]:
+    """The named columns of ``timeseries.npz`` at the sample indices idx."""
+    cfg = scen.controller_config()
+    alpha = result.ctrl_field("alpha")[idx]
+    eta_r = result.ref.eta_r[idx]
+    ok = np.all(np.isfinite(alpha), axis=1)
+    sig = np.full(idx.size, np.nan)
+    gap = np.full(idx.size, np.nan)
+    if np.any(ok):
+        s, g = margins_along(
+            np.ascontiguousarray(alpha[ok]), np.ascontiguousarray(eta_r[ok]), cfg.gamma, cfg.tf.packed()
+        )
+        sig[ok], gap[ok] = s, g
+    return {
+        "t": result.t[idx],
+        "g": result.g[idx],
+        "phi": result.phi[idx],
+        "phi_dot": result.state[idx, 5:7],
+        "phi_dot_cmd": result.ctrl_field("phi_dot_cmd")[idx],
+        "v": result.ctrl_field("v")[idx],
+        "omega": result.ctrl_field("omega")[idx],
+        "z": result.z[idx],
+        "z_norm": result.z_norm[idx],
+        "f": result.ctrl_field("f")[idx],
+        "xi": result.ctrl_field("xi")[idx],
+        "alpha": alpha,
+        "g_r": result.ref.g_r[idx],
+        "v_r": result.ref.v_r[idx],
+        "eta_r": eta_r,
+        "eta_r_dot": result.ref.eta_r_dot[idx],
+        "phi_r": result.ref.phi_r[idx],
+        "position_error": position_error(result)[idx],
+        "heading_error": heading_error(result)[idx],
+        "sigma_min_H": sig,
+        "tf_gap": gap,
+    }
+
+
+def _finite_or_none(x):
+    return float(x) if x is not None and math.isfinite(x) else None
+
+
+def run_scenario(scen: Scenario, out_dir, progress=None) -> RunOutcome:
+    """Run a scenario and write its run folder.
+
+    Parameters
+    ----------
+    scen : Scenario
+    out_dir : str or Path
+        Created if needed; a previous ``summary.json`` there is removed first.
+    progress : callable, optional
+        ``progress(k, n)``.
+
+    Returns
+    -------
+    RunOutcome
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(
+            str(out),
+            None,
+            "the output path exists and is not a folder.",
+            "give --out a folder path (it is created if missing).",
+        )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ScenarioError(
+            str(out),
+            None,
+            f"the run folder cannot be created ({exc.strerror}).",
+            "give --out a writable folder path.",
+        ) from None
+    (out / "summary.json").unlink(missing_ok=True)
+    result, init = simulate(scen, progress=progress)
+    rows = [(r.t0, r.t1) for r in scen.spec.reference.table]
+    rows = [(a, min(b, scen.spec.duration + scen.dt)) for a, b in rows if a < scen.spec.duration]
+    metrics = summary_metrics(result, rows)
+    idx = _record_indices(result, scen.dt, scen.spec.outputs.record_rate_hz)
+    ts = timeseries(result, scen, idx)
+    np.savez(out / "timeseries.npz", **ts)
+    files = ["timeseries.npz"]
+    bps = [r[0] for r in rows[1:]]
+    if scen.spec.outputs.figures:
+        figures.figure_z_norm(result.t, result.z_norm, bps, out / "fig2_z_norm.png")
+        figures.figure_paths(
+            result.t, result.g, result.ref.g_r, result.phi, scen.spec.controller.gamma, out / "fig3_paths.png"
+        )
+        figures.figure_shape(result.t, result.phi, result.ref.phi_r, bps, out / "fig4_shape.png")
+        files += ["fig2_z_norm.png", "fig3_paths.png", "fig4_shape.png"]
+    ns = result.controller_ns[result.controller_ns > 0]
+    summary = {
+        "scenario": scen.spec.name,
+        "scenario_file": str(scen.path),
+        "plant": scen.spec.plant.type,
+        "controller_variant": scen.spec.controller.variant,
+        "control_rate_hz": scen.spec.control_rate_hz,
+        "control_mode": scen.spec.control_mode,
+        "seed": scen.spec.seed,
+        "duration_s": float(result.t[-1]),
+        "duration_requested_s": scen.spec.duration,
+        "completed": result.completed,
+        "stop_reason": result.stop_reason,
+        "stop_message": result.stop_message,
+        "initial": init,
+        "metrics": metrics,
+        "transversality_along_run": {
+            "sample_rate_hz": scen.spec.outputs.record_rate_hz,
+            "sigma_min_H_min": _finite_or_none(np.nanmin(ts["sigma_min_H"])),
+            "tf_gap_min": _finite_or_none(np.nanmin(ts["tf_gap"])),
+        },
+        "timing": {
+            "wall_s": result.wall_s,
+            "controller_us_median": float(np.median(ns)) / 1e3 if ns.size else None,
+            "controller_us_p99": float(np.percentile(ns, 99)) / 1e3 if ns.size else None,
+            "steps": int(result.t.size),
+            "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+        },
+        "files": files,
+        "versions": _versions(),
+        "command": " ".join(sys.argv),
+    }
+    tmp = out / "summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2, allow_nan=False))
+    tmp.replace(out / "summary.json")
+    return RunOutcome(summary=summary, result=result, out_dir=out)
+
+
+__all__ = ["RunOutcome", "build_plant", "run_scenario", "simulate", "timeseries"]

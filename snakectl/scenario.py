@@ -1,0 +1,414 @@
+"""Scenario files: the schema, its defaults, validation, and what it builds.
+
+A scenario is a YAML mapping validated strictly: unknown keys are refused, every value is
+type- and range-checked, and every default is declared here, next to its documentation
+(``scenarios/README.md`` lists them for users). Errors name the file, the key and the fix.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from snakectl.controller import ControllerConfig
+from snakectl.errors import ScenarioError
+from snakectl.kinematics import det_A_phi, nominal_stance
+from snakectl.reference import Reference, Segment
+from snakectl.transverse import TFParams
+
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
+
+
+class TFSpec(_Strict):
+    """Transverse-function shaping of Section V (dimensionless)."""
+
+    eps: PositiveFloat = 1.0
+    eps31: PositiveFloat = 0.4
+    eps32: PositiveFloat = 0.8
+    eps54: PositiveFloat = 0.4
+    d2: PositiveFloat = 2.0
+    d3: PositiveFloat = 1.0
+
+
+class ControllerSpec(_Strict):
+    """The TF tracking law of Theorem 1."""
+
+    gamma: Annotated[float, Field(gt=0.0, lt=math.pi / 2)] = math.pi / 3
+    """gamma*, rad: the angle of R_c with respect to the mid-segment."""
+    k_g: PositiveFloat = 1.0
+    """Gain on z_g, 1/s."""
+    k_eta: PositiveFloat = 3.0
+    """Gain on z_eta, 1/s."""
+    variant: Literal["section5", "full"] = "section5"
+    """``section5``: eta_r_dot not pre-compensated (the paper's run); ``full``: compensated."""
+    tf: TFSpec = TFSpec()
+
+
+class RowSpec(_Strict):
+    """One row of the reference table: v_r(t) = v + dv_dt (t - t0) on [t0, t1)."""
+
+    t0: Annotated[float, Field(ge=0.0)]
+    t1: Annotated[float, Field(gt=0.0)]
+    v: Vec3
+    dv_dt: Vec3 = [0.0, 0.0, 0.0]
+
+
+class ReferenceSpec(_Strict):
+    """The reference motion."""
+
+    beta: PositiveFloat = 0.01
+    """Regularisation of theta_r_dot / v_r1 in (36), (m/s)^2."""
+    g0: Vec3 = [0.0, 0.0, 0.0]
+    """g_r(0): x m, y m, theta rad."""
+    table: Annotated[list[RowSpec], Field(min_length=1)]
+    """Rows contiguous from t = 0 (each t0 equal to the previous t1), covering the duration."""
+
+
+class InitialSpec(_Strict):
+    """Initial state of the snake and of the controller."""
+
+    g: Vec3 = [0.0, 0.0, 0.0]
+    """Pose of R_c at t = 0: x m, y m, theta rad."""
+    phi: Vec2 | Literal["nominal"] = "nominal"
+    """Joint angles at t = 0, rad, or ``nominal`` for (2 gamma*, -2 gamma*)."""
+
+    @field_validator("phi", mode="before")
+    @classmethod
+    def _phi_form(cls, value):
+        if value == "nominal":
+            return value
+        if (
+            isinstance(value, list | tuple)
+            and len(value) == 2
+            and all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)
+        ):
+            return [float(x) for x in value]
+        raise ValueError("must be 'nominal' or a list of two joint angles in rad, e.g. [2.09, -2.09]")
+
+
+class KinematicPlantSpec(_Strict):
+    """The exact kinematic model (9)-(10) under a zero-order hold."""
+
+    type: Literal["kinematic"] = "kinematic"
+    max_phi_step: Annotated[float, Field(gt=0.0, le=0.1)] = 5e-3
+    """Largest joint-angle change per RK4 sub-step, rad."""
+
+
+class StopSpec(_Strict):
+    """When a run gives up."""
+
+    singular_margin: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.02
+    """Stop when a joint comes within this of pi or the two joints within this of each other, rad."""
+
+
+class OutputSpec(_Strict):
+    """What a run writes besides ``summary.json``."""
+
+    record_rate_hz: Annotated[float, Field(gt=0.0)] = 100.0
+    """Rate of the time-series file, Hz (metrics always use every control sample)."""
+    figures: bool = True
+    """Write the PNG figures."""
+
+
+class ScenarioSpec(_Strict):
+    """A whole scenario file."""
+
+    name: Annotated[str, Field(min_length=1)]
+    description: str = ""
+    duration: PositiveFloat
+    """Simulated time, s."""
+    control_rate_hz: Annotated[float, Field(gt=0.0, le=100000.0)] = 1000.0
+    """Rate of the controller, Hz: the hold period (zoh) or the RK4 step (continuous)."""
+    control_mode: Literal["zoh", "continuous"] = "zoh"
+    """``zoh``: a digital controller whose joint-rate command is held over each period;
+    ``continuous``: the continuous-time closed loop of the paper, integrated by RK4 with the law
+    evaluated at every stage (kinematic plant only)."""
+    seed: Annotated[int, Field(ge=0)] = 0
+    plant: KinematicPlantSpec = KinematicPlantSpec()
+    controller: ControllerSpec = ControllerSpec()
+    reference: ReferenceSpec
+    initial: InitialSpec = InitialSpec()
+    stop: StopSpec = StopSpec()
+    outputs: OutputSpec = OutputSpec()
+
+
+class Scenario:
+    """A validated scenario and the objects it builds.
+
+    Attributes
+    ----------
+    path : Path
+        The file it came from.
+    spec : ScenarioSpec
+        The validated content, defaults filled in.
+    text : str
+        The file's text, as read.
+    """
+
+    def __init__(self, path: Path, spec: ScenarioSpec, text: str):
+        self.path = path
+        self.spec = spec
+        self.text = text
+
+    @property
+    def dt(self) -> float:
+        """Control period, s."""
+        return 1.0 / self.spec.control_rate_hz
+
+    @property
+    def n_steps(self) -> int:
+        """Number of control instants, t = 0 .. duration inclusive."""
+        return round(self.spec.duration * self.spec.control_rate_hz) + 1
+
+    def controller_config(self) -> ControllerConfig:
+        c = self.spec.controller
+        return ControllerConfig(
+            gamma=c.gamma,
+            k_g=c.k_g,
+            k_eta=c.k_eta,
+            variant=c.variant,
+            tf=TFParams(**c.tf.model_dump()),
+        )
+
+    def reference(self) -> Reference:
+        r = self.spec.reference
+        segs = [Segment(row.t0, row.t1, tuple(row.v), tuple(row.dv_dt)) for row in r.table]
+        return Reference(segs, self.spec.controller.gamma, r.beta, r.g0)
+
+    def initial_phi(self) -> np.ndarray:
+        phi = self.spec.initial.phi
+        if phi == "nominal":
+            return nominal_stance(self.spec.controller.gamma)
+        return np.asarray(phi, dtype=float)
+
+
+def _key_of(loc) -> str:
+    parts = []
+    for p in loc:
+        if isinstance(p, int):
+            parts.append(f"[{p}]")
+        elif "[" in str(p) or "'" in str(p):
+            continue  # a union member's type tag, not a key
+        else:
+            parts.append(("." if parts else "") + str(p))
+    return "".join(parts)
+
+
+def _allowed_keys(loc) -> list[str]:
+    """Field names of the model that holds the key at loc."""
+    model = ScenarioSpec
+    for p in loc[:-1]:
+        if isinstance(p, int):
+            continue
+        field = model.model_fields.get(str(p))
+        if field is None:
+            return []
+        ann = field.annotation
+        args = getattr(ann, "__args__", ()) or ()
+        cand = [a for a in (ann, *args) if isinstance(a, type) and issubclass(a, BaseModel)]
+        if not cand:
+            return []
+        model = cand[0]
+    return list(model.model_fields)
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+_FIXES = {
+    "extra_forbidden": "remove the key or correct its spelling (scenarios/README.md lists every key).",
+    "missing": "add the key (scenarios/README.md documents it).",
+}
+
+
+def _format_validation(path: str, err: ValidationError) -> ScenarioError:
+    errors = err.errors()
+    # an unknown key explains a missing one (a typo), so report unknown keys first
+    errors.sort(key=lambda e: {"extra_forbidden": 0, "missing": 2}.get(e["type"], 1))
+    first = errors[0]
+    key = _key_of(first["loc"]) or None
+    typ = first["type"]
+    msg = first["msg"].removeprefix("Value error, ")
+    fix = _FIXES.get(typ, "give a value of the documented type and range (scenarios/README.md).")
+    if typ == "extra_forbidden":
+        problem = "this key is not part of the scenario schema."
+        close = difflib.get_close_matches(str(first["loc"][-1]), _allowed_keys(first["loc"]), n=1)
+        if close:
+            fix = (
+                f"did you mean '{close[0]}'? Otherwise remove the key (scenarios/README.md lists every key)."
+            )
+    elif typ == "missing":
+        problem = "this required key is missing."
+    else:
+        got = first.get("input")
+        problem = f"{msg} (got {_short(got)})." if not isinstance(got, dict | list) else f"{msg}."
+    more = len(errors) - 1
+    if more:
+        fix += f" {more} more problem(s) in this file will be reported once this one is fixed."
+    return ScenarioError(path, key, problem, fix)
+
+
+def load_scenario(path, overrides: dict | None = None) -> Scenario:
+    """Read, validate and check a scenario file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+    overrides : dict, optional
+        Dotted keys to values, applied on top of the file (``{"control_rate_hz": 1000}``).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        With the file, the key and the fix, for anything that would make the run meaningless.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ScenarioError(
+            str(p),
+            None,
+            "the file does not exist." if not p.exists() else "this is not a file.",
+            "give the path of a scenario YAML file, e.g. scenarios/paper_section5.yaml.",
+        )
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(
+            str(p),
+            None,
+            f"the file cannot be read ({exc}).",
+            "check its permissions and that it is UTF-8 text.",
+        ) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        prob = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ScenarioError(
+            str(p),
+            None,
+            f"the YAML does not parse{where}: {prob}.",
+            "correct the syntax there (indentation, colons, brackets).",
+        ) from None
+    if data is None:
+        raise ScenarioError(
+            str(p),
+            None,
+            "the file is empty.",
+            "write a scenario mapping; scenarios/paper_section5.yaml is an example.",
+        )
+    if not isinstance(data, dict):
+        raise ScenarioError(
+            str(p),
+            None,
+            f"the top level is a {type(data).__name__}, not a mapping.",
+            "write the scenario as 'key: value' lines.",
+        )
+    for dotted, value in (overrides or {}).items():
+        _set_dotted(data, dotted, value, str(p))
+    try:
+        spec = ScenarioSpec.model_validate(data)
+    except ValidationError as exc:
+        raise _format_validation(str(p), exc) from None
+    scen = Scenario(p, spec, text)
+    _check_semantics(scen)
+    return scen
+
+
+def _set_dotted(data: dict, dotted: str, value, path: str) -> None:
+    keys = dotted.split(".")
+    node = data
+    for k in keys[:-1]:
+        nxt = node.get(k)
+        if nxt is None:
+            nxt = node[k] = {}
+        if not isinstance(nxt, dict):
+            raise ScenarioError(
+                path,
+                dotted,
+                f"'{k}' is not a mapping, so it has no sub-keys.",
+                "override the whole key instead.",
+            )
+        node = nxt
+    node[keys[-1]] = value
+
+
+def _check_semantics(scen: Scenario) -> None:
+    """Checks that need more than one key: a singular initial shape.
+
+    (The reference shape cannot be singular: eta_r1 - eta_r2 = 2 tan gamma* > 0 by (36).)
+    """
+    path = str(scen.path)
+    spec = scen.spec
+    t = 0.0
+    for k, row in enumerate(spec.reference.table):
+        if abs(row.t0 - t) > 1e-9:
+            raise ScenarioError(
+                path,
+                f"reference.table[{k}].t0",
+                f"row {k} starts at t0 = {row.t0} s, but the rows must be contiguous from t = 0 "
+                f"and the previous row ends at t = {t} s.",
+                f"set t0 = {t} (or change the previous row's t1).",
+            )
+        if not row.t1 > row.t0:
+            raise ScenarioError(
+                path,
+                f"reference.table[{k}].t1",
+                f"t1 = {row.t1} s is not after t0 = {row.t0} s.",
+                "give each row a positive length, t1 > t0.",
+            )
+        t = row.t1
+    if t + 1e-9 < spec.duration:
+        raise ScenarioError(
+            path,
+            "reference.table",
+            f"the table ends at t = {t} s, before the end of the run (duration = {spec.duration} s).",
+            "add rows up to the duration, or shorten 'duration'.",
+        )
+    n = spec.duration * spec.control_rate_hz
+    if n > 5e7:
+        raise ScenarioError(
+            path,
+            "control_rate_hz",
+            f"duration x control_rate_hz = {n:.3g} control steps is more than 5e7.",
+            "lower the control rate or the duration.",
+        )
+    phi = scen.initial_phi()
+    margin = scen.spec.stop.singular_margin
+    if (
+        abs(phi[0]) > math.pi - margin
+        or abs(phi[1]) > math.pi - margin
+        or abs(phi[0] - phi[1]) < margin
+        or abs(det_A_phi(phi)) < 1e-9
+    ):
+        raise ScenarioError(
+            path,
+            "initial.phi",
+            f"the initial shape phi = ({phi[0]:.4g}, {phi[1]:.4g}) rad is singular or within "
+            f"{margin} rad of a singularity (phi_i = +-pi or phi1 = phi2), where A_phi cannot be "
+            "inverted and the controller is undefined.",
+            "choose joint angles in (-pi, pi) with phi1 != phi2, e.g. 'nominal'.",
+        )
+
+
+__all__ = ["Scenario", "ScenarioSpec", "load_scenario"]
