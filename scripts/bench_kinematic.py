@@ -1,0 +1,171 @@
+"""Benchmark of the controller and of the kinematic paper run.
+
+Prints, on this machine:
+
+* the median time of one controller evaluation (transverse function, its derivatives and the
+  law (24)-(25)) as called by the loop, against the same code run as plain Python/numpy
+  (numba disabled, in a subprocess of this run): target <= 25 us;
+* the wall time of the 60 s paper scenario at a 1 kHz control rate on the kinematic plant, in
+  both control modes (zero-order hold and continuous-time RK4), against the simulated time:
+  target <= 2 s.
+
+Usage: ``python scripts/bench_kinematic.py [--check]`` (``--check``: exit 1 if a target is missed).
+Compilation is excluded: every measurement is preceded by a warm-up call.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scenarios" / "paper_section5.yaml"
+TARGET_CONTROLLER_US = 25.0
+TARGET_RUN_S = 2.0
+
+
+def machine() -> str:
+    model = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (
+        f"{model} ({os.cpu_count()} logical CPUs), {platform.system()} {platform.machine()}, "
+        f"Python {platform.python_version()}"
+    )
+
+
+def time_law(states_file: str, reps: int) -> float:
+    """Median wall time of one control_law call over the stored states, us."""
+    from snakectl.controller import OUT_SIZE, control_law
+
+    d = np.load(states_file)
+    cp = d["cp"]
+    out = np.zeros(OUT_SIZE)
+    args = [
+        (
+            d["g"][k],
+            d["phi"][k],
+            d["g_r"][k],
+            d["v_r"][k],
+            d["eta_r"][k],
+            d["eta_r_dot"][k],
+            float(d["alpha"][k, 0]),
+            np.ascontiguousarray(d["alpha"][k, 1:].reshape(3, 3)),
+        )
+        for k in range(d["g"].shape[0])
+    ]
+    for a in args[:3]:  # compile
+        control_law(*a, cp, out)
+    per = []
+    for a in args:
+        t0 = time.perf_counter_ns()
+        for _ in range(reps):
+            control_law(*a, cp, out)
+        per.append((time.perf_counter_ns() - t0) / reps / 1e3)
+    return float(np.median(per))
+
+
+def sample_states(path: str, n: int) -> None:
+    from snakectl.runner import simulate
+    from snakectl.scenario import load_scenario
+
+    scen = load_scenario(PAPER, {"control_mode": "zoh", "control_rate_hz": 1000.0})
+    run, _ = simulate(scen)
+    idx = np.linspace(0, run.t.size - 1, n).astype(int)
+    np.savez(
+        path,
+        g=run.g[idx],
+        phi=run.phi[idx],
+        g_r=run.ref.g_r[idx],
+        v_r=run.ref.v_r[idx],
+        eta_r=run.ref.eta_r[idx],
+        eta_r_dot=run.ref.eta_r_dot[idx],
+        alpha=run.ctrl_field("alpha")[idx],
+        cp=scen.controller_config().packed(),
+    )
+
+
+def time_run(mode: str, repeats: int) -> tuple[float, float]:
+    from snakectl.runner import simulate
+    from snakectl.scenario import load_scenario
+
+    scen = load_scenario(PAPER, {"control_mode": mode, "control_rate_hz": 1000.0})
+    simulate(load_scenario(PAPER, {"control_mode": mode, "control_rate_hz": 1000.0, "duration": 1.0}))
+    walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run, _ = simulate(scen)
+        walls.append(time.perf_counter() - t0)
+        assert run.completed, run.stop_message
+    return float(np.median(walls)), scen.spec.duration
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="exit 1 if a target is missed")
+    ap.add_argument("--states", type=int, default=400, help="states sampled from the paper run")
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs per mode (median)")
+    ap.add_argument("--_law-only", dest="law_only", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.law_only:
+        print(json.dumps({"us": time_law(args.law_only, reps=3)}))
+        return 0
+
+    print(f"machine: {machine()}")
+    ok = True
+    with tempfile.TemporaryDirectory() as tmp:
+        states = str(Path(tmp) / "states.npz")
+        sample_states(states, args.states)
+        compiled = time_law(states, reps=50)
+        env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+        res = subprocess.run(
+            [sys.executable, __file__, "--_law-only", states],
+            env=env,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        plain = json.loads(res.stdout.strip().splitlines()[-1])["us"]
+    verdict = "ok" if compiled <= TARGET_CONTROLLER_US else "MISSED"
+    ok &= compiled <= TARGET_CONTROLLER_US
+    print(
+        f"controller evaluation (TF + derivatives + law), median over {args.states} states of the paper run:"
+    )
+    print(
+        f"  compiled {compiled:8.2f} us   plain Python/numpy {plain:8.1f} us   "
+        f"speed-up x{plain / compiled:.1f}   target <= {TARGET_CONTROLLER_US:g} us: {verdict}"
+    )
+    print(
+        "paper scenario, 60 s simulated, 1 kHz control rate, kinematic plant (median of "
+        f"{args.repeats} runs, alpha(0) search included):"
+    )
+    for mode, label in (
+        ("zoh", "zero-order hold, 1 law call per step"),
+        ("continuous", "continuous-time RK4, 4 law calls per step"),
+    ):
+        wall, sim = time_run(mode, args.repeats)
+        verdict = "ok" if wall <= TARGET_RUN_S else "MISSED"
+        ok &= wall <= TARGET_RUN_S
+        print(
+            f"  {mode:10s} {wall:6.2f} s wall = {sim / wall:5.1f}x real time "
+            f"({label})   target <= {TARGET_RUN_S:g} s: {verdict}"
+        )
+    return 0 if (ok or not args.check) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
