@@ -1,7 +1,12 @@
-"""The command line: ``snakectl run SCENARIO... [--out DIR] [--set key=value ...]``.
+"""The command line of snakectl.
 
-Exit status: 0 when every run completed, 1 when a run stopped early (its folder still holds
-what it recorded and a summary saying why), 2 for input that cannot be run (a missing or
+``snakectl run SCENARIO... [--out DIR] [--set key=value ...]`` runs scenarios headless;
+``snakectl tf-check SCENARIO...`` prints the transversality certificate over the reference
+shapes a scenario visits.
+
+Exit status: 0 when every run completed (tf-check: every margin above the threshold), 1 when a
+run stopped early (its folder still holds what it recorded and a summary saying why; tf-check:
+a margin below the threshold), 2 for input that cannot be run (a missing or
 malformed scenario, an unknown key, a value out of range, a singular initial shape): then a
 one-paragraph message names the file, the key and the fix, and no run folder is written.
 """
@@ -90,6 +95,61 @@ def _cmd_run(args) -> int:
     return status
 
 
+def _cmd_tf_check(args) -> int:
+    from snakectl.certificate import certify
+    from snakectl.reference import visited_shapes
+    from snakectl.scenario import load_scenario
+
+    status = EXIT_OK
+    for path in args.scenarios:
+        scen = load_scenario(path, _parse_sets(args.set or []))
+        cfg = scen.controller_config()
+        times, shapes = visited_shapes(scen.reference(), scen.spec.duration, step=args.step)
+        cert = certify(
+            cfg.tf, cfg.gamma, shapes, n_theta=args.n_theta, n_rot=args.n_rot, threshold=args.threshold
+        )
+        print(
+            f"{scen.spec.name}: transversality over {cert.n_alpha} samples of alpha in S^1 x SO(3), "
+            f"for the {len(shapes)} distinct eta_r the reference visits "
+            f"(gamma* = {cfg.gamma:.4f} rad, eps = {cfg.tf.eps:g})"
+        )
+        print(
+            f"  {'first t (s)':>11}  {'eta_r1':>8}  {'eta_r2':>8}  {'min sigma(H)':>12}  "
+            f"{'min gap':>9}  {'share < thr':>11}"
+        )
+        for t, e in zip(times, cert.entries, strict=True):
+            flag = "" if (e.sigma_min > cert.threshold and e.gap_min > cert.threshold) else "  <-- below"
+            print(
+                f"  {t:11.2f}  {e.eta_r[0]:8.4f}  {e.eta_r[1]:8.4f}  {e.sigma_min:12.3e}  "
+                f"{e.gap_min:9.3e}  {e.fraction_below:11.2e}{flag}"
+            )
+        verdict = "holds" if cert.holds else "does NOT hold everywhere"
+        print(
+            f"  worst: min sigma(H) = {cert.sigma_min:.3e}, min gap = {cert.gap_min:.3e}; "
+            f"with threshold {cert.threshold:g} the certificate {verdict} on this sample"
+        )
+        if args.json:
+            import json
+
+            Path(args.json).write_text(
+                json.dumps(
+                    {
+                        "scenario": scen.spec.name,
+                        "n_alpha": cert.n_alpha,
+                        "threshold": cert.threshold,
+                        "entries": [
+                            dict(e.__dict__, first_t=float(t))
+                            for t, e in zip(times, cert.entries, strict=True)
+                        ],
+                    },
+                    indent=2,
+                )
+            )
+        if not cert.holds:
+            status = EXIT_RUN_STOPPED
+    return status
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="snakectl", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -103,6 +163,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a scenario key, dotted (e.g. controller.k_g=2); repeatable",
     )
     r.set_defaults(func=_cmd_run)
+    c = sub.add_parser("tf-check", help="transversality certificate over the eta_r a scenario visits")
+    c.add_argument("scenarios", nargs="+", help="scenario YAML files")
+    c.add_argument("--n-theta", type=int, default=32, help="theta3 samples (default 32)")
+    c.add_argument("--n-rot", type=int, default=1024, help="SO(3) samples (default 1024)")
+    c.add_argument("--step", type=float, default=0.25, help="time step for sampling eta_r, s")
+    c.add_argument("--threshold", type=float, default=1e-3, help="margin counted as failing")
+    c.add_argument("--json", help="also write the certificate to this JSON file")
+    c.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key")
+    c.set_defaults(func=_cmd_tf_check)
     return p
 
 

@@ -61,7 +61,7 @@ def _rhs(X, g_r, v_r, eta_r, eta_r_dot, cp, out, dX):
 
 @jit
 def _run_chunk(X, k0, k1, dt, G, V, E, ED, GL, VL, EL, EDL, cp, lim, gap, state_out, ctrl_out):
-    """RK4 steps k0 .. k1-1.
+    """RK4 steps k0 .. k1-1; returns (samples fully recorded so far, status).
 
     Reference arrays: (G, V, E, ED) on the half-step grid (index 2k = t_k, right limits) and
     (GL, VL, EL, EDL) on the step grid as left limits, for the last stage of each step.
@@ -182,11 +182,9 @@ def run_continuous(
                 message = (
                     f"the shape came within {stop.singular_margin} rad of a singularity at t = {k * dt:.4f} s"
                 )
-                k += 1
                 break
             if code == _NON_FINITE:
                 reason, message = "non_finite", f"the closed loop became non-finite at t = {k * dt:.4f} s"
-                k += 1
                 break
             if k1 == n_steps and k_new == n_steps:
                 break

@@ -210,4 +210,35 @@ class Reference:
         )
 
 
-__all__ = ["Reference", "ReferenceSamples", "Segment"]
+def visited_shapes(reference: Reference, duration: float, step: float = 0.25, decimals: int = 3):
+    """The distinct reference shapes eta_r a run of the given duration visits.
+
+    Parameters
+    ----------
+    reference : Reference
+    duration : float
+        s.
+    step : float
+        Sampling step inside rows, s; both one-sided limits are taken at every row boundary.
+    decimals : int
+        Shapes equal after rounding to this many decimals count once.
+
+    Returns
+    -------
+    times : ndarray, shape (m,)
+        The first time each distinct shape is visited, s.
+    eta_r : ndarray, shape (m, 2)
+    """
+    t = np.union1d(np.arange(0.0, duration, step), reference.breakpoints[reference.breakpoints < duration])
+    t = np.append(t, duration)
+    er_r, _ = reference.shape(t)
+    er_l, _ = reference.shape(t, limit="left")
+    tt = np.concatenate([t, t])
+    er = np.concatenate([er_r, er_l])
+    _, first = np.unique(np.round(er, decimals), axis=0, return_index=True)
+    order = np.argsort(tt[first], kind="stable")
+    idx = first[order]
+    return tt[idx], er[idx]
+
+
+__all__ = ["Reference", "ReferenceSamples", "Segment", "visited_shapes"]

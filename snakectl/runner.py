@@ -12,6 +12,7 @@ import json
 import math
 import platform
 import sys
+import time
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -60,8 +61,16 @@ def build_plant(scen: Scenario):
     return plant
 
 
-def simulate(scen: Scenario, progress=None) -> tuple[RunResult, dict]:
+def simulate(scen: Scenario, progress=None, n_steps: int | None = None) -> tuple[RunResult, dict]:
     """Run a scenario's closed loop in memory.
+
+    Parameters
+    ----------
+    scen : Scenario
+    progress : callable, optional
+        ``progress(k, n)``.
+    n_steps : int, optional
+        Stop after this many control instants (default: the whole duration).
 
     Returns
     -------
@@ -71,7 +80,8 @@ def simulate(scen: Scenario, progress=None) -> tuple[RunResult, dict]:
     """
     cfg = scen.controller_config()
     ref = scen.reference()
-    t = np.arange(scen.n_steps) * scen.dt
+    n = scen.n_steps if n_steps is None else min(n_steps, scen.n_steps)
+    t = np.arange(n) * scen.dt
     samples = ref.sample(t) if scen.spec.control_mode == "zoh" else ref.sample(t[:1])
     plant = build_plant(scen)
     g0 = np.asarray(scen.spec.initial.g, float)
@@ -79,7 +89,7 @@ def simulate(scen: Scenario, progress=None) -> tuple[RunResult, dict]:
     stop = StopConditions(singular_margin=scen.spec.stop.singular_margin)
     if scen.spec.control_mode == "continuous":
         result = run_continuous(
-            ref, cfg, g0, scen.initial_phi(), alpha0, scen.dt, scen.n_steps, stop=stop, progress=progress
+            ref, cfg, g0, scen.initial_phi(), alpha0, scen.dt, n, stop=stop, progress=progress
         )
     else:
         ctl = TFController(cfg, alpha0)
@@ -180,6 +190,11 @@ def run_scenario(scen: Scenario, out_dir, progress=None) -> RunOutcome:
             "give --out a writable folder path.",
         ) from None
     (out / "summary.json").unlink(missing_ok=True)
+    # a three-step dry run compiles (or loads from cache) every kernel, so that the run's wall
+    # time measures the simulation alone
+    c0 = time.perf_counter()
+    simulate(scen, n_steps=3)
+    compile_s = time.perf_counter() - c0
     result, init = simulate(scen, progress=progress)
     rows = [(r.t0, r.t1) for r in scen.spec.reference.table]
     rows = [(a, min(b, scen.spec.duration + scen.dt)) for a, b in rows if a < scen.spec.duration]
@@ -219,6 +234,7 @@ def run_scenario(scen: Scenario, out_dir, progress=None) -> RunOutcome:
         },
         "timing": {
             "wall_s": result.wall_s,
+            "compile_or_load_s": compile_s,
             "controller_us_median": float(np.median(ns)) / 1e3 if ns.size else None,
             "controller_us_p99": float(np.percentile(ns, 99)) / 1e3 if ns.size else None,
             "steps": int(result.t.size),

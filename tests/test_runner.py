@@ -1,0 +1,70 @@
+"""From a scenario to a run folder: contents, determinism, and a run that stops early."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from snakectl.runner import run_scenario
+from snakectl.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scenarios" / "paper_section5.yaml"
+
+
+def short_paper(tmp_path, duration=8.0, **extra):
+    data = yaml.safe_load(PAPER.read_text())
+    data["duration"] = duration
+    data["outputs"]["figures"] = False
+    data.update(extra)
+    p = tmp_path / "short.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+def test_same_scenario_gives_identical_metrics(tmp_path):
+    path = short_paper(tmp_path)
+    a = run_scenario(load_scenario(path), tmp_path / "a").summary
+    b = run_scenario(load_scenario(path), tmp_path / "b").summary
+    assert a["metrics"] == b["metrics"]
+    assert a["initial"] == b["initial"]
+    ta = np.load(tmp_path / "a" / "timeseries.npz")
+    tb = np.load(tmp_path / "b" / "timeseries.npz")
+    for k in ta.files:
+        np.testing.assert_array_equal(ta[k], tb[k])
+
+
+def test_timeseries_agree_with_the_run_in_memory(tmp_path):
+    path = short_paper(tmp_path, control_mode="zoh")
+    out = run_scenario(load_scenario(path), tmp_path / "run")
+    ts = np.load(tmp_path / "run" / "timeseries.npz")
+    res = out.result
+    idx = np.searchsorted(res.t, ts["t"])
+    np.testing.assert_array_equal(ts["z_norm"], res.z_norm[idx])
+    np.testing.assert_array_equal(ts["g"], res.g[idx])
+    assert ts["t"][-1] == res.t[-1]
+    assert out.summary["metrics"]["z_norm_max"] == float(res.z_norm.max())
+    assert np.all(ts["sigma_min_H"] > 0) and np.all(ts["tf_gap"] > 0)
+
+
+def test_a_run_that_stops_keeps_its_record_and_says_why(tmp_path):
+    """A stop margin wider than the paper run's closest approach (0.35 rad) stops it midway."""
+    path = short_paper(tmp_path, duration=20.0, stop={"singular_margin": 0.6})
+    res = subprocess.run(
+        [sys.executable, "-m", "snakectl.cli", "run", str(path), "--out", str(tmp_path / "r")],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 1, res.stderr
+    assert "Traceback" not in res.stderr
+    s = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert s["completed"] is False
+    assert s["stop_reason"] == "near_singular_shape"
+    assert 0.0 < s["duration_s"] < 20.0
+    assert str(round(s["duration_s"], 2))[:3] in s["stop_message"]
+    ts = np.load(tmp_path / "r" / "timeseries.npz")
+    assert ts["t"][-1] <= s["duration_s"] + 1e-9
+    assert np.all(np.isfinite(ts["z_norm"]))
