@@ -83,13 +83,23 @@ def _cmd_run(args) -> int:
         s = outcome.summary
         m = s["metrics"]
         state = "completed" if s["completed"] else f"STOPPED ({s['stop_message']})"
-        print(
-            f"{scen.spec.name}: {state}; t = {s['duration_s']:.3f} s; "
-            f"max ||z|| = {m['z_norm_max']:.4g}; max position error = {m['position_error_max_m']:.4g} m; "
-            f"|phi| max = {m['phi_abs_max_rad']:.3f} rad; "
-            f"min |phi1 - phi2| = {m['phi_gap_min_rad']:.3f} rad; "
-            f"wall {s['timing']['wall_s']:.2f} s -> {out}"
-        )
+        parts = [f"{scen.spec.name}: {state}", f"t = {s['duration_s']:.3f} s"]
+        if m["z_norm_max"] is not None:
+            parts.append(f"max ||z|| = {m['z_norm_max']:.4g}")
+        parts += [
+            f"max position error = {m['position_error_max_m']:.4g} m",
+            f"|phi| max = {m['phi_abs_max_rad']:.3f} rad",
+            f"min |phi1 - phi2| = {m['phi_gap_min_rad']:.3f} rad",
+        ]
+        if "slip" in m:
+            sl = m["slip"]
+            parts += [
+                f"worst wheel lateral slip RMS = {sl['worst_wheel_lateral_rms_pct']:.3g} % of speed",
+                f"max lift-off fraction = {sl['liftoff_fraction_max']:.3g}",
+                f"max friction use = {sl['friction_use_max']:.3g}",
+            ]
+        parts.append(f"wall {s['timing']['wall_s']:.2f} s -> {out}")
+        print("; ".join(parts))
         if not s["completed"]:
             status = EXIT_RUN_STOPPED
     return status
@@ -103,8 +113,11 @@ def _cmd_tf_check(args) -> int:
     status = EXIT_OK
     for path in args.scenarios:
         scen = load_scenario(path, _parse_sets(args.set or []))
+        if not scen.is_tf:
+            print(f"{scen.spec.name}: open-loop controller, no transverse function to certify")
+            continue
         cfg = scen.controller_config()
-        times, shapes = visited_shapes(scen.reference(), scen.spec.duration, step=args.step)
+        times, shapes = visited_shapes(scen.reference(), scen.duration, step=args.step * scen.time_scale)
         cert = certify(
             cfg.tf, cfg.gamma, shapes, n_theta=args.n_theta, n_rot=args.n_rot, threshold=args.threshold
         )

@@ -85,36 +85,38 @@ def summary_metrics(run: RunResult, rows) -> dict:
     """
     zn = run.z_norm
     finite = np.isfinite(zn)
+    has_z = bool(np.any(finite))  # an open-loop run has no z
     pos = position_error(run)
     head = np.abs(heading_error(run))
     phi = run.phi
     phid = run.ctrl_field("phi_dot_cmd")
     windows = []
     for t0, t1 in rows:
-        sel = (run.t >= t0) & (run.t < t1) & finite
+        sel = (run.t >= t0) & (run.t < t1)
+        selz = sel & finite
         if not np.any(sel):
             continue
         windows.append(
             {
                 "t0": float(t0),
                 "t1": float(t1),
-                "z_norm_max": float(zn[sel].max()),
-                "z_norm_final": float(zn[sel][-1]),
+                "z_norm_max": float(zn[selz].max()) if np.any(selz) else None,
+                "z_norm_final": float(zn[selz][-1]) if np.any(selz) else None,
                 "position_error_max_m": float(pos[sel].max()),
-                "z_decay_rate": decay_rate(run.t[sel], zn[sel]),
+                "z_decay_rate": decay_rate(run.t[selz], zn[selz]) if np.any(selz) else None,
             }
         )
     return {
-        "z_norm_max": float(np.nanmax(zn)),
-        "z_norm_final": float(zn[finite][-1]) if np.any(finite) else None,
+        "z_norm_max": float(np.max(zn[finite])) if has_z else None,
+        "z_norm_final": float(zn[finite][-1]) if has_z else None,
         "position_error_max_m": float(pos.max()),
         "position_error_final_m": float(pos[-1]),
         "heading_error_max_rad": float(head.max()),
         "phi_abs_max_rad": float(np.abs(phi).max()),
         "phi_gap_min_rad": float(np.abs(phi[:, 0] - phi[:, 1]).min()),
-        "phi_dot_abs_max_rad_s": float(np.nanmax(np.abs(phid))) if np.any(finite) else None,
+        "phi_dot_abs_max_rad_s": float(np.nanmax(np.abs(phid))) if np.any(np.isfinite(phid)) else None,
         "windows": windows,
-        "breakpoints": breakpoint_jumps(run, [r[0] for r in rows[1:]]),
+        "breakpoints": breakpoint_jumps(run, [r[0] for r in rows[1:]]) if has_z else [],
     }
 
 

@@ -26,8 +26,12 @@ from snakectl.controller import TFController, initial_alpha
 from snakectl.errors import ScenarioError
 from snakectl.loop import RunResult, StopConditions, run_loop
 from snakectl.metrics import heading_error, position_error, summary_metrics
-from snakectl.plants import KinematicPlant, PlantError
+from snakectl.mujoco_loop import run_tf_mujoco
+from snakectl.open_loop import OpenLoopController
+from snakectl.plants import STATE_SIZE, KinematicPlant, PlantError
+from snakectl.plants.mujoco_plant import MujocoPlant, MujocoPlantConfig
 from snakectl.scenario import Scenario
+from snakectl.slip import slip_series, slip_summary
 
 
 @dataclass
@@ -49,16 +53,58 @@ class RunOutcome:
 
 
 def build_plant(scen: Scenario):
-    """The plant a scenario asks for, reset to its initial state."""
+    """The plant a scenario asks for, reset to its initial state (MuJoCo: settled on its wheels)."""
     spec = scen.spec.plant
-    plant = KinematicPlant(scen.spec.controller.gamma, max_phi_step=spec.max_phi_step)
+    if spec.type == "mujoco":
+        cfg = MujocoPlantConfig(
+            model=scen.model_config(),
+            settle_s=spec.settle_s,
+            slip_rate_hz=spec.slip_rate_hz,
+            tilt_limit_rad=spec.tilt_limit_rad,
+            slew_limit=spec.slew_limit,
+            hold_gain=spec.hold_gain,
+        )
+        plant = MujocoPlant(cfg)
+    else:
+        plant = KinematicPlant(scen.gamma, max_phi_step=spec.max_phi_step)
     try:
         plant.reset(np.asarray(scen.spec.initial.g, float), scen.initial_phi())
     except PlantError as exc:
         raise ScenarioError(
-            str(scen.path), "initial.phi", str(exc) + ".", "choose a non-singular initial shape."
+            str(scen.path), "initial", str(exc) + ".", "choose a non-singular initial shape on flat ground."
         ) from None
     return plant
+
+
+def simulate_with_plant(scen: Scenario, progress=None, n_steps: int | None = None):
+    """:func:`simulate`, also returning the plant (whose diagnostics the summary reads)."""
+    ref = scen.reference()
+    n = scen.n_steps if n_steps is None else min(n_steps, scen.n_steps)
+    t = np.arange(n) * scen.dt
+    continuous = scen.spec.control_mode == "continuous"
+    samples = ref.sample(t[:1] if continuous else t)
+    plant = build_plant(scen)
+    meas = np.empty(STATE_SIZE)
+    plant.observe(meas)  # the settled state: the MuJoCo snake may have moved a little
+    g0, phi0 = meas[:3].copy(), meas[3:5].copy()
+    stop = StopConditions(singular_margin=scen.spec.stop.singular_margin)
+    init: dict = {"g0": g0.tolist(), "phi0": phi0.tolist()}
+    if scen.is_tf:
+        cfg = scen.controller_config()
+        alpha0, z0 = initial_alpha(g0, phi0, samples.g_r[0], samples.eta_r[0], cfg)
+        init.update({"alpha0": alpha0.tolist(), "z_norm0": z0, "method": "argmin ||z(0)||"})
+        if continuous:
+            result = run_continuous(ref, cfg, g0, phi0, alpha0, scen.dt, n, stop=stop, progress=progress)
+            return result, init, plant
+        ctl = TFController(cfg, alpha0)
+        if isinstance(plant, MujocoPlant):
+            result = run_tf_mujoco(plant, ctl, samples, scen.dt, stop=stop, progress=progress)
+            return result, init, plant
+    else:
+        ctl = OpenLoopController(scen.gait())
+        init["method"] = "open loop"
+    result = run_loop(plant, ctl, samples, scen.dt, stop=stop, progress=progress)
+    return result, init, plant
 
 
 def simulate(scen: Scenario, progress=None, n_steps: int | None = None) -> tuple[RunResult, dict]:
@@ -76,25 +122,11 @@ def simulate(scen: Scenario, progress=None, n_steps: int | None = None) -> tuple
     -------
     result : RunResult
     init : dict
-        How alpha(0) was chosen: ``alpha0`` and ``z_norm0``.
+        The settled initial state (``g0``, ``phi0``) and how alpha(0) was chosen (``alpha0``,
+        ``z_norm0``).
     """
-    cfg = scen.controller_config()
-    ref = scen.reference()
-    n = scen.n_steps if n_steps is None else min(n_steps, scen.n_steps)
-    t = np.arange(n) * scen.dt
-    samples = ref.sample(t) if scen.spec.control_mode == "zoh" else ref.sample(t[:1])
-    plant = build_plant(scen)
-    g0 = np.asarray(scen.spec.initial.g, float)
-    alpha0, z0 = initial_alpha(g0, scen.initial_phi(), samples.g_r[0], samples.eta_r[0], cfg)
-    stop = StopConditions(singular_margin=scen.spec.stop.singular_margin)
-    if scen.spec.control_mode == "continuous":
-        result = run_continuous(
-            ref, cfg, g0, scen.initial_phi(), alpha0, scen.dt, n, stop=stop, progress=progress
-        )
-    else:
-        ctl = TFController(cfg, alpha0)
-        result = run_loop(plant, ctl, samples, scen.dt, stop=stop, progress=progress)
-    return result, {"alpha0": alpha0.tolist(), "z_norm0": z0, "method": "argmin ||z(0)||"}
+    result, init, _ = simulate_with_plant(scen, progress, n_steps)
+    return result, init
 
 
 def _versions() -> dict:
@@ -117,13 +149,13 @@ def _record_indices(result: RunResult, dt: float, rate_hz: float) -> np.ndarray:
 
 def timeseries(result: RunResult, scen: Scenario, idx: np.ndarray) -> dict[str, np.ndarray]:
     """The named columns of ``timeseries.npz`` at the sample indices idx."""
-    cfg = scen.controller_config()
     alpha = result.ctrl_field("alpha")[idx]
     eta_r = result.ref.eta_r[idx]
     ok = np.all(np.isfinite(alpha), axis=1)
     sig = np.full(idx.size, np.nan)
     gap = np.full(idx.size, np.nan)
-    if np.any(ok):
+    if scen.is_tf and np.any(ok):
+        cfg = scen.controller_config()
         s, g = margins_along(
             np.ascontiguousarray(alpha[ok]), np.ascontiguousarray(eta_r[ok]), cfg.gamma, cfg.tf.packed()
         )
@@ -151,6 +183,41 @@ def timeseries(result: RunResult, scen: Scenario, idx: np.ndarray) -> dict[str, 
         "sigma_min_H": sig,
         "tf_gap": gap,
     }
+
+
+def _physics_validation(plant: MujocoPlant, result: RunResult, scen: Scenario):
+    """The ``metrics.slip`` block and the slip columns of the time series."""
+    log = plant.slip_log()
+    cfg = plant.config.model
+    weight = float(np.sum(plant.model.body_mass)) * float(np.linalg.norm(plant.model.opt.gravity))
+    summary = slip_summary(log, plant.layout, cfg.wheel_radius, weight / 6.0, scen.gamma)
+    # lift-off from every physics step (the slip log may be sparser)
+    lifted = plant.liftoff_fraction()
+    for w, frac in zip(summary["wheels"], lifted, strict=True):
+        summary["wheels"][w]["liftoff_fraction_every_step"] = float(frac)
+    summary["liftoff_fraction_max"] = max(summary["liftoff_fraction_max"], float(lifted.max()))
+    cmd = result.ctrl_field("phi_dot_cmd")
+    force = log[:, plant.layout.columns["act_force"]]
+    summary["actuators"] = {
+        "command_saturated_fraction": float(np.mean(np.any(np.abs(cmd) >= cfg.ctrl_limit, axis=1))),
+        "force_saturated_fraction": float(np.mean(np.any(np.abs(force) >= 0.999 * cfg.force_limit, axis=1))),
+        "force_abs_max_n_m": float(np.abs(force).max()) if force.size else None,
+        "rate_tracking_error_rms_rad_s": float(np.sqrt(np.nanmean((result.state[:, 5:7] - cmd) ** 2))),
+    }
+    series = slip_series(log, plant.layout, cfg.wheel_radius)
+    t = log[:, plant.layout.columns["t"]][:, 0]
+    stride = max(1, round(t.size / max(1.0, scen.duration * scen.spec.outputs.record_rate_hz)))
+    sel = slice(0, None, stride)
+    ts = {
+        "slip_t": t[sel],
+        "slip_lateral": series["lateral"][sel],
+        "slip_rolling": series["rolling"][sel],
+        "slip_normal": series["normal"][sel],
+        "slip_friction_use": series["friction_use"][sel],
+        "slip_axle_lateral": series["axle_lateral"][sel],
+        "slip_speed": series["speed"][sel],
+    }
+    return summary, ts
 
 
 def _finite_or_none(x):
@@ -195,33 +262,39 @@ def run_scenario(scen: Scenario, out_dir, progress=None) -> RunOutcome:
     c0 = time.perf_counter()
     simulate(scen, n_steps=3)
     compile_s = time.perf_counter() - c0
-    result, init = simulate(scen, progress=progress)
-    rows = [(r.t0, r.t1) for r in scen.spec.reference.table]
-    rows = [(a, min(b, scen.spec.duration + scen.dt)) for a, b in rows if a < scen.spec.duration]
+    result, init, plant = simulate_with_plant(scen, progress=progress)
+    rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows if a < scen.duration]
     metrics = summary_metrics(result, rows)
     idx = _record_indices(result, scen.dt, scen.spec.outputs.record_rate_hz)
     ts = timeseries(result, scen, idx)
+    if isinstance(plant, MujocoPlant):
+        metrics["slip"], slip_ts = _physics_validation(plant, result, scen)
+        ts.update(slip_ts)
     np.savez(out / "timeseries.npz", **ts)
     files = ["timeseries.npz"]
     bps = [r[0] for r in rows[1:]]
     if scen.spec.outputs.figures:
-        figures.figure_z_norm(result.t, result.z_norm, bps, out / "fig2_z_norm.png")
+        if scen.is_tf:
+            figures.figure_z_norm(result.t, result.z_norm, bps, out / "fig2_z_norm.png")
+            files.append("fig2_z_norm.png")
         figures.figure_paths(
-            result.t, result.g, result.ref.g_r, result.phi, scen.spec.controller.gamma, out / "fig3_paths.png"
+            result.t, result.g, result.ref.g_r, result.phi, scen.gamma, out / "fig3_paths.png"
         )
         figures.figure_shape(result.t, result.phi, result.ref.phi_r, bps, out / "fig4_shape.png")
-        files += ["fig2_z_norm.png", "fig3_paths.png", "fig4_shape.png"]
+        files += ["fig3_paths.png", "fig4_shape.png"]
     ns = result.controller_ns[result.controller_ns > 0]
     summary = {
         "scenario": scen.spec.name,
         "scenario_file": str(scen.path),
         "plant": scen.spec.plant.type,
-        "controller_variant": scen.spec.controller.variant,
+        "controller": scen.spec.controller.type,
+        "controller_variant": getattr(scen.spec.controller, "variant", None),
         "control_rate_hz": scen.spec.control_rate_hz,
         "control_mode": scen.spec.control_mode,
         "seed": scen.spec.seed,
         "duration_s": float(result.t[-1]),
-        "duration_requested_s": scen.spec.duration,
+        "duration_requested_s": scen.duration,
+        "time_scale": scen.time_scale,
         "completed": result.completed,
         "stop_reason": result.stop_reason,
         "stop_message": result.stop_message,

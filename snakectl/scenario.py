@@ -14,11 +14,13 @@ from typing import Annotated, Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, field_validator
 
 from snakectl.controller import ControllerConfig
 from snakectl.errors import ScenarioError
 from snakectl.kinematics import det_A_phi, nominal_stance
+from snakectl.model import ModelConfig
+from snakectl.open_loop import UndulationConfig
 from snakectl.reference import Reference, Segment
 from snakectl.transverse import TFParams
 
@@ -45,6 +47,7 @@ class TFSpec(_Strict):
 class ControllerSpec(_Strict):
     """The TF tracking law of Theorem 1."""
 
+    type: Literal["tf"] = "tf"
     gamma: Annotated[float, Field(gt=0.0, lt=math.pi / 2)] = math.pi / 3
     """gamma*, rad: the angle of R_c with respect to the mid-segment."""
     k_g: PositiveFloat = 1.0
@@ -54,6 +57,37 @@ class ControllerSpec(_Strict):
     variant: Literal["section5", "full"] = "section5"
     """``section5``: eta_r_dot not pre-compensated (the paper's run); ``full``: compensated."""
     tf: TFSpec = TFSpec()
+
+
+class UndulationSpec(_Strict):
+    """An open-loop undulation (see :class:`snakectl.open_loop.UndulationConfig`)."""
+
+    type: Literal["undulation"]
+    gamma: Annotated[float, Field(gt=0.0, lt=math.pi / 2)] = math.pi / 3
+    """gamma*, rad: only places the frame R_c whose pose is recorded."""
+    amplitude: Annotated[float, Field(ge=0.0, lt=math.pi)] = 0.4
+    """rad."""
+    frequency_hz: PositiveFloat = 0.1
+    phase_lag: float = math.pi / 2
+    """Lag of joint 2 behind joint 1, rad."""
+    centre: Vec2 | Literal["nominal"] = "nominal"
+    """Centre shape, rad, or ``nominal`` for (2 gamma*, -2 gamma*)."""
+    ramp_s: Annotated[float, Field(ge=0.0)] = 2.0
+    """Amplitude ramp, s."""
+    k_phi: Annotated[float, Field(ge=0.0)] = 2.0
+    """Joint-angle correction gain, 1/s (0: pure feedforward)."""
+
+
+def _controller_type(value) -> str:
+    if isinstance(value, dict):
+        return value.get("type", "tf")
+    return getattr(value, "type", "tf")
+
+
+AnyController = Annotated[
+    Annotated[ControllerSpec, Tag("tf")] | Annotated[UndulationSpec, Tag("undulation")],
+    Discriminator(_controller_type),
+]
 
 
 class RowSpec(_Strict):
@@ -106,6 +140,65 @@ class KinematicPlantSpec(_Strict):
     """Largest joint-angle change per RK4 sub-step, rad."""
 
 
+def _model_default(name):
+    return ModelConfig.__dataclass_fields__[name].default
+
+
+class MujocoPlantSpec(_Strict):
+    """The snake in MuJoCo (``models/scene.xml``, edited to these values)."""
+
+    type: Literal["mujoco"]
+    link_length: PositiveFloat = _model_default("link_length")
+    """Axle-to-adjacent-joint distance, m (the controller's model assumes 1)."""
+    wheel_radius: PositiveFloat = _model_default("wheel_radius")
+    """m."""
+    track: PositiveFloat = _model_default("track")
+    """Distance between the two wheels of an axle, m."""
+    segment_mass: PositiveFloat = _model_default("segment_mass")
+    """kg per segment (wheels excluded)."""
+    wheel_mass: PositiveFloat = _model_default("wheel_mass")
+    """kg per wheel."""
+    friction: PositiveFloat = _model_default("friction")
+    """Sliding friction coefficient of the wheel-floor contact."""
+    torsional_friction: Annotated[float, Field(ge=0.0)] = _model_default("torsional_friction")
+    rolling_friction: Annotated[float, Field(ge=0.0)] = _model_default("rolling_friction")
+    timestep: Annotated[float, Field(gt=0.0, le=0.01)] = _model_default("timestep")
+    """Physics timestep, s."""
+    integrator: Literal["Euler", "implicit", "implicitfast", "RK4"] = _model_default("integrator")
+    cone: Literal["elliptic", "pyramidal"] = _model_default("cone")
+    solref_timeconst: PositiveFloat | None = _model_default("solref_timeconst")
+    """Contact time constant, s; null for 2 x timestep."""
+    solref_dampratio: PositiveFloat = _model_default("solref_dampratio")
+    kv: PositiveFloat = _model_default("kv")
+    """Gain of the joint-velocity actuators, N m s/rad."""
+    ctrl_limit: PositiveFloat = _model_default("ctrl_limit")
+    """Joint-rate command range +-, rad/s."""
+    force_limit: PositiveFloat = _model_default("force_limit")
+    """Actuator torque range +-, N m."""
+    settle_s: Annotated[float, Field(ge=0.0)] = 1.0
+    """Settling time on the wheels before t = 0, s."""
+    slip_rate_hz: PositiveFloat | None = None
+    """Rate of the slip log, Hz; null for every physics step."""
+    tilt_limit_rad: Annotated[float, Field(gt=0.0, lt=math.pi / 2)] = 0.5
+    """A segment tilting more than this stops the run as tipped over, rad."""
+    slew_limit: PositiveFloat | None = None
+    """Largest rate of change of the joint-rate command, rad/s^2; null for none."""
+    hold_gain: Annotated[float, Field(ge=0.0, le=200.0)] = 20.0
+    """Joint-angle hold around the velocity servos, 1/s (0: plain velocity servo)."""
+
+
+def _plant_type(value) -> str:
+    if isinstance(value, dict):
+        return value.get("type", "kinematic")
+    return getattr(value, "type", "kinematic")
+
+
+AnyPlant = Annotated[
+    Annotated[KinematicPlantSpec, Tag("kinematic")] | Annotated[MujocoPlantSpec, Tag("mujoco")],
+    Discriminator(_plant_type),
+]
+
+
 class StopSpec(_Strict):
     """When a run gives up."""
 
@@ -136,8 +229,12 @@ class ScenarioSpec(_Strict):
     ``continuous``: the continuous-time closed loop of the paper, integrated by RK4 with the law
     evaluated at every stage (kinematic plant only)."""
     seed: Annotated[int, Field(ge=0)] = 0
-    plant: KinematicPlantSpec = KinematicPlantSpec()
-    controller: ControllerSpec = ControllerSpec()
+    time_scale: Annotated[float, Field(ge=1.0, le=1000.0)] = 1.0
+    """Slow the whole scenario down by this factor s >= 1 without changing its path: times
+    (duration, table rows) are multiplied by s, velocities divided by s, ramp slopes by s^2,
+    gains by s and beta by s^2. ``control_rate_hz`` is not scaled."""
+    plant: AnyPlant = KinematicPlantSpec()
+    controller: AnyController = ControllerSpec()
     reference: ReferenceSpec
     initial: InitialSpec = InitialSpec()
     stop: StopSpec = StopSpec()
@@ -168,33 +265,94 @@ class Scenario:
         return 1.0 / self.spec.control_rate_hz
 
     @property
+    def time_scale(self) -> float:
+        """The slow-down factor s of ``time_scale``."""
+        return self.spec.time_scale
+
+    @property
+    def duration(self) -> float:
+        """Simulated time of the run, s: ``duration`` times the time scale."""
+        return self.spec.duration * self.time_scale
+
+    @property
+    def rows(self) -> list[tuple[float, float]]:
+        """The reference table's rows (t0, t1) on the run's (scaled) time axis, s."""
+        s = self.time_scale
+        return [(r.t0 * s, r.t1 * s) for r in self.spec.reference.table]
+
+    @property
     def n_steps(self) -> int:
         """Number of control instants, t = 0 .. duration inclusive."""
-        return round(self.spec.duration * self.spec.control_rate_hz) + 1
+        return round(self.duration * self.spec.control_rate_hz) + 1
+
+    @property
+    def gamma(self) -> float:
+        """gamma*, rad (places R_c on the mid-segment)."""
+        return self.spec.controller.gamma
+
+    @property
+    def is_tf(self) -> bool:
+        """Whether the controller is the TF law (else an open-loop gait)."""
+        return self.spec.controller.type == "tf"
+
+    def gait(self) -> UndulationConfig:
+        """The open-loop gait, times scaled by the time scale."""
+        c = self.spec.controller
+        s = self.time_scale
+        centre = nominal_stance(c.gamma) if c.centre == "nominal" else np.asarray(c.centre, float)
+        return UndulationConfig(
+            amplitude=c.amplitude,
+            frequency_hz=c.frequency_hz / s,
+            phase_lag=c.phase_lag,
+            centre=(float(centre[0]), float(centre[1])),
+            ramp_s=c.ramp_s * s,
+            k_phi=c.k_phi / s,
+        )
+
+    def model_config(self) -> ModelConfig:
+        """The MuJoCo model's settings (MuJoCo plant only)."""
+        p = self.spec.plant
+        keys = ModelConfig.__dataclass_fields__.keys() - {"gamma"}
+        return ModelConfig(gamma=self.gamma, **{k: getattr(p, k) for k in keys})
 
     def controller_config(self) -> ControllerConfig:
+        """The law's settings, gains divided by the time scale."""
         c = self.spec.controller
+        s = self.time_scale
         return ControllerConfig(
             gamma=c.gamma,
-            k_g=c.k_g,
-            k_eta=c.k_eta,
+            k_g=c.k_g / s,
+            k_eta=c.k_eta / s,
             variant=c.variant,
             tf=TFParams(**c.tf.model_dump()),
         )
 
     def reference(self) -> Reference:
+        """The reference on the run's time axis (times x s, velocities / s, slopes / s^2,
+        beta / s^2), which traces the same path as the unscaled one."""
         r = self.spec.reference
-        segs = [Segment(row.t0, row.t1, tuple(row.v), tuple(row.dv_dt)) for row in r.table]
-        return Reference(segs, self.spec.controller.gamma, r.beta, r.g0)
+        s = self.time_scale
+        segs = [
+            Segment(row.t0 * s, row.t1 * s, tuple(v / s for v in row.v), tuple(a / s**2 for a in row.dv_dt))
+            for row in r.table
+        ]
+        return Reference(segs, self.gamma, r.beta / s**2, r.g0)
 
     def initial_phi(self) -> np.ndarray:
         phi = self.spec.initial.phi
         if phi == "nominal":
-            return nominal_stance(self.spec.controller.gamma)
+            return nominal_stance(self.gamma)
         return np.asarray(phi, dtype=float)
 
 
+#: Tags pydantic inserts into error locations after a discriminated-union field.
+_UNION_TAGS = {"controller": ("tf", "undulation"), "plant": ("kinematic", "mujoco")}
+
+
 def _key_of(loc) -> str:
+    loc = list(loc)
+    if len(loc) >= 2 and loc[0] in _UNION_TAGS and loc[1] in _UNION_TAGS[loc[0]]:
+        del loc[1]
     parts = []
     for p in loc:
         if isinstance(p, int):
@@ -209,6 +367,19 @@ def _key_of(loc) -> str:
 def _allowed_keys(loc) -> list[str]:
     """Field names of the model that holds the key at loc."""
     model = ScenarioSpec
+    loc = list(loc)
+    if len(loc) >= 2 and loc[0] in _UNION_TAGS and loc[1] in _UNION_TAGS[loc[0]]:
+        tag = loc.pop(1)
+        holder = {
+            "tf": ControllerSpec,
+            "undulation": UndulationSpec,
+            "kinematic": KinematicPlantSpec,
+            "mujoco": MujocoPlantSpec,
+        }[tag]
+        if len(loc) == 2:
+            return list(holder.model_fields)
+        model = holder
+        loc = loc[1:]
     for p in loc[:-1]:
         if isinstance(p, int):
             continue
@@ -253,6 +424,11 @@ def _format_validation(path: str, err: ValidationError) -> ScenarioError:
             )
     elif typ == "missing":
         problem = "this required key is missing."
+    elif typ == "union_tag_invalid":
+        ctx = first.get("ctx", {})
+        problem = f"type {ctx.get('tag')!r} is not one of {ctx.get('expected_tags')}."
+        fix = "set 'type' to one of those (scenarios/README.md)."
+        key = (key + ".type") if key else "type"
     else:
         got = first.get("input")
         problem = f"{msg} (got {_short(got)})." if not isinstance(got, dict | list) else f"{msg}."
@@ -385,13 +561,21 @@ def _check_semantics(scen: Scenario) -> None:
             f"the table ends at t = {t} s, before the end of the run (duration = {spec.duration} s).",
             "add rows up to the duration, or shorten 'duration'.",
         )
-    n = spec.duration * spec.control_rate_hz
+    n = scen.duration * spec.control_rate_hz
     if n > 5e7:
         raise ScenarioError(
             path,
             "control_rate_hz",
             f"duration x control_rate_hz = {n:.3g} control steps is more than 5e7.",
             "lower the control rate or the duration.",
+        )
+    if spec.control_mode == "continuous" and (spec.plant.type != "kinematic" or not scen.is_tf):
+        raise ScenarioError(
+            path,
+            "control_mode",
+            "'continuous' integrates the closed loop of the TF law with the kinematic model; "
+            f"it cannot drive the {spec.plant.type} plant with a {spec.controller.type} controller.",
+            "use control_mode: zoh.",
         )
     phi = scen.initial_phi()
     margin = scen.spec.stop.singular_margin

@@ -192,6 +192,12 @@ CASES = [
     Case("table_empty", mutated(_empty_table), "reference.table"),
     Case("v_two_components", mutated(_v_two_components), "reference.table[0].v"),
     Case("tf_eps_zero", mutated(_set("controller.tf.eps", 0.0)), "controller.tf.eps"),
+    Case("unknown_plant_type", mutated(_set("plant.type", "bogus")), "plant.type", ("bogus",)),
+    Case("unknown_controller_type", mutated(_set("controller.type", "pid")), "controller.type", ("pid",)),
+    Case("mujoco_negative_kv", mutated(_set("plant", {"type": "mujoco", "kv": -1.0})), "plant.kv"),
+    Case(
+        "mujoco_continuous_mode", mutated(_set("plant", {"type": "mujoco"})), "control_mode", ("continuous",)
+    ),
     Case("missing_reference", mutated(_no_reference), "reference", ("missing",)),
     Case("too_many_samples", mutated(_too_many_samples), "control_rate_hz", ("5e7",)),
     Case("set_without_equals", base_file, "foo", ("key=value",), args=("--set", "foo"), names_file=False),

@@ -1,6 +1,7 @@
 """Scenario files: every shipped scenario loads, and every schema key is documented."""
 
 import re
+import typing
 from pathlib import Path
 
 import pytest
@@ -12,18 +13,25 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
 
 
+def _models_in(ann):
+    """The pydantic models an annotation may hold (through Annotated, unions and lists)."""
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return [ann]
+    out = []
+    for a in typing.get_args(ann):
+        out += _models_in(a)
+    return out
+
+
 def leaf_keys(model, prefix=""):
     for name, field in model.model_fields.items():
-        ann = field.annotation
-        args = getattr(ann, "__args__", ()) or ()
-        if ann is not None and getattr(ann, "__origin__", None) is list and args:
-            args = args + tuple(getattr(args[0], "__args__", ()) or ())
-        sub = [a for a in (ann, *args) if isinstance(a, type) and issubclass(a, BaseModel)]
-        if sub:
-            is_list = getattr(ann, "__origin__", None) is list
-            yield from leaf_keys(sub[0], f"{prefix}{name}{'[k]' if is_list else ''}.")
-        else:
+        subs = _models_in(field.annotation)
+        if not subs:
             yield prefix + name
+            continue
+        is_list = typing.get_origin(field.annotation) is list
+        for sub in subs:
+            yield from leaf_keys(sub, f"{prefix}{name}{'[k]' if is_list else ''}.")
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)

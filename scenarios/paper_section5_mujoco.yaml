@@ -1,0 +1,36 @@
+# Section V of the paper on the MuJoCo plant, at the paper's own speed, friction coefficient 1.
+# The commanded joint rates reach tens of rad/s: the wheels skid and lift off and the snake
+# tips over within seconds. The run stops with that diagnosis and its summary reports the slip,
+# lift-off and friction use up to that point. See paper_section5_mujoco_slow.yaml for the
+# time-scaled run in which the non-slip assumption holds.
+name: paper_section5_mujoco
+description: >
+  The paper's scenario on MuJoCo contact physics at s = 1 (expected to stop: tipped over).
+duration: 60.0
+control_rate_hz: 1000.0
+control_mode: zoh
+plant:
+  type: mujoco
+  friction: 1.0
+controller:
+  gamma: 1.0471975511965976   # pi/3
+  k_g: 1.0
+  k_eta: 3.0
+  variant: section5
+  tf: {eps: 1.0, eps31: 0.4, eps32: 0.8, eps54: 0.4, d2: 2.0, d3: 1.0}
+reference:
+  beta: 0.01
+  table:
+    - {t0: 0.0,  t1: 5.0,  v: [0.0, 0.0, 0.0]}
+    - {t0: 5.0,  t1: 13.0, v: [0.6, 0.0, 0.0],  dv_dt: [0.0, 0.0, 0.05]}
+    - {t0: 13.0, t1: 21.0, v: [0.6, 0.0, 0.4],  dv_dt: [0.0, 0.0, -0.05]}
+    - {t0: 21.0, t1: 28.0, v: [0.8, 0.0, 0.0]}
+    - {t0: 28.0, t1: 37.0, v: [0.0, 0.0, 0.4]}
+    - {t0: 37.0, t1: 45.0, v: [0.0, -0.5, 0.0]}
+    - {t0: 45.0, t1: 51.0, v: [-1.5, 0.0, 0.6]}
+    - {t0: 51.0, t1: 55.0, v: [-1.5, 0.0, -0.6]}
+    - {t0: 55.0, t1: 60.0, v: [0.0, 0.0, 0.0]}
+initial:
+  phi: nominal
+outputs:
+  record_rate_hz: 100.0

@@ -1,0 +1,30 @@
+# A straight line on the MuJoCo plant: rest, a 5 s ramp up to 0.4 m/s, 30 s at 0.4 m/s, a 5 s
+# ramp down, rest (ramps, not steps: a reference step is a torque impulse), slowed down by 16
+# along the same path (time_scale), friction coefficient 1, TF law of Section V.
+name: straight_line
+description: >
+  Straight-line tracking with the TF law on MuJoCo contact physics (time-scaled by 16).
+duration: 50.0
+time_scale: 16.0
+control_rate_hz: 250.0
+control_mode: zoh
+plant:
+  type: mujoco
+  friction: 1.0
+  slip_rate_hz: 100.0
+controller:
+  gamma: 1.0471975511965976   # pi/3
+  k_g: 1.0
+  k_eta: 3.0
+  variant: section5
+  tf: {eps: 1.0, eps31: 0.4, eps32: 0.8, eps54: 0.4, d2: 2.0, d3: 1.0}
+reference:
+  beta: 0.01
+  table:
+    - {t0: 0.0,  t1: 5.0,  v: [0.0, 0.0, 0.0]}
+    - {t0: 5.0,  t1: 10.0, v: [0.0, 0.0, 0.0], dv_dt: [0.08, 0.0, 0.0]}
+    - {t0: 10.0, t1: 40.0, v: [0.4, 0.0, 0.0]}
+    - {t0: 40.0, t1: 45.0, v: [0.4, 0.0, 0.0], dv_dt: [-0.08, 0.0, 0.0]}
+    - {t0: 45.0, t1: 50.0, v: [0.0, 0.0, 0.0]}
+outputs:
+  record_rate_hz: 10.0

@@ -1,0 +1,90 @@
+"""The TF closed loop on MuJoCo contact physics, against the same loop on the kinematic plant."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from snakectl.controller import TFController
+from snakectl.loop import run_loop
+from snakectl.metrics import position_error, summary_metrics
+from snakectl.plants import KinematicPlant
+from snakectl.reference import ReferenceSamples
+from snakectl.runner import simulate_with_plant
+from snakectl.scenario import load_scenario
+from snakectl.slip import slip_summary
+
+ROOT = Path(__file__).resolve().parents[1]
+SLOW = ROOT / "scenarios" / "paper_section5_mujoco_slow.yaml"
+
+
+@pytest.fixture(scope="module")
+def runs():
+    scen = load_scenario(SLOW)
+    run, _, plant = simulate_with_plant(scen)
+    kscen = load_scenario(SLOW, {"plant": {"type": "kinematic"}})
+    krun, _, _ = simulate_with_plant(kscen)
+    rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows]
+    return scen, run, plant, krun, rows
+
+
+def test_time_scaled_paper_run_completes_on_mujoco_without_a_singular_shape(runs):
+    scen, run, _, krun, _ = runs
+    assert scen.spec.plant.type == "mujoco" and scen.spec.plant.friction == 1.0
+    assert run.completed, run.stop_message
+    assert krun.completed
+    assert np.abs(run.phi).max() < math.pi - 0.2
+    assert np.abs(run.phi[:, 0] - run.phi[:, 1]).min() > 0.2
+
+
+def test_non_slip_holds_at_this_time_scale(runs):
+    """The scenario's time scale is the smallest tried at which, with mu = 1, the worst wheel's
+    lateral slip RMS stays under 0.5 % of the mid-segment speed and no wheel lifts off."""
+    scen, _, plant, _, _ = runs
+    weight = float(np.sum(plant.model.body_mass)) * 9.81
+    s = slip_summary(plant.slip_log(), plant.layout, plant.config.model.wheel_radius, weight / 6, scen.gamma)
+    assert s["worst_wheel_lateral_rms_pct"] < 0.5, s["worst_wheel_lateral_rms_pct"]
+    assert s["liftoff_fraction_max"] == 0.0, s["liftoff_fraction_max"]
+    assert plant.liftoff_fraction().max() == 0.0, plant.liftoff_fraction()  # at every physics step
+
+
+def _kinematic_restart(scen, run, t_start, t_end):
+    """The kinematic closed loop restarted from the MuJoCo run's state (g, phi, alpha) at t_start."""
+    k0 = int(np.searchsorted(run.t, t_start))
+    k1 = int(np.searchsorted(run.t, t_end))
+    sl = slice(k0, k1)
+    ref = ReferenceSamples(
+        t=run.ref.t[sl],
+        g_r=run.ref.g_r[sl],
+        v_r=run.ref.v_r[sl],
+        eta_r=run.ref.eta_r[sl],
+        eta_r_dot=run.ref.eta_r_dot[sl],
+        row=run.ref.row[sl],
+    )
+    plant = KinematicPlant(scen.gamma)
+    plant.reset(run.g[k0], run.phi[k0])
+    ctl = TFController(scen.controller_config(), run.ctrl_field("alpha")[k0])
+    return run_loop(plant, ctl, ref, scen.dt)
+
+
+def test_per_window_position_error_is_within_25_percent_of_the_kinematic_plant(runs):
+    """Every window agrees within 25 %, except the reversing turn [45, 51) s (paper time): there
+    the size of the transient after the eta_r jump depends on the phase of the oscillation
+    (alpha, phi) at the jump, which the two plants reach differently after the long lateral
+    phase. The kinematic loop restarted from the MuJoCo state just before the jump reproduces the
+    MuJoCo window within 25 %: the difference is the state at the jump, not slip after it."""
+    scen, run, _, krun, rows = runs
+    m = summary_metrics(run, rows)["windows"]
+    k = summary_metrics(krun, rows)["windows"]
+    assert len(m) == len(k) == len(rows)
+    s = scen.time_scale
+    for wm, wk in zip(m, k, strict=True):
+        ref_max = wk["position_error_max_m"]
+        if wm["t0"] == 45.0 * s:
+            restart = _kinematic_restart(scen, run, 44.9 * s, wm["t1"])
+            assert restart.completed
+            sel = restart.t >= wm["t0"]
+            ref_max = float(position_error(restart)[sel].max())
+        rel = abs(wm["position_error_max_m"] - ref_max) / ref_max
+        assert rel <= 0.25, (wm["t0"] / s, wm["position_error_max_m"], ref_max)
