@@ -24,7 +24,7 @@ from snakectl.controller import OUT_SIZE, control_law
 from snakectl.kinematics import det_A_phi
 from snakectl.loop import DEFAULT_STOP, RunResult, StopConditions
 from snakectl.plants.base import STATE_SIZE
-from snakectl.reference import Reference, ReferenceSamples
+from snakectl.reference import Reference
 from snakectl.se2 import wrap_angle
 from snakectl.so3 import reorthonormalize
 
@@ -192,14 +192,7 @@ def run_continuous(
         reason, message = "interrupted", f"interrupted by the user at t = {k * dt:.4f} s"
     wall = time.perf_counter() - wall0
     m = max(1, min(k, n_steps))
-    rs = ReferenceSamples(
-        t=rh.t[0 : 2 * m : 2],
-        g_r=rh.g_r[0 : 2 * m : 2],
-        v_r=rh.v_r[0 : 2 * m : 2],
-        eta_r=rh.eta_r[0 : 2 * m : 2],
-        eta_r_dot=rh.eta_r_dot[0 : 2 * m : 2],
-        row=rh.row[0 : 2 * m : 2],
-    )
+    rs = rh.take(slice(0, 2 * m, 2))
     return RunResult(
         t=rs.t,
         state=state[:m],

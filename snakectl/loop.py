@@ -176,14 +176,7 @@ def run_loop(
     wall = time.perf_counter() - wall0
     m = k if reason is not None else n
     m = max(m, 1)
-    sub = ReferenceSamples(
-        t=ref.t[:m],
-        g_r=ref.g_r[:m],
-        v_r=ref.v_r[:m],
-        eta_r=ref.eta_r[:m],
-        eta_r_dot=ref.eta_r_dot[:m],
-        row=ref.row[:m],
-    )
+    sub = ref.take(slice(m))
     return RunResult(
         t=ref.t[:m],
         state=state[:m],

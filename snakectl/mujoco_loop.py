@@ -123,14 +123,7 @@ def run_tf_mujoco(
         reason, message = "interrupted", f"interrupted by the user at t = {plant.time:.4f} s"
     wall = time.perf_counter() - wall0
     m = max(1, min(k, n))
-    sub = ReferenceSamples(
-        t=ref.t[:m],
-        g_r=ref.g_r[:m],
-        v_r=ref.v_r[:m],
-        eta_r=ref.eta_r[:m],
-        eta_r_dot=ref.eta_r_dot[:m],
-        row=ref.row[:m],
-    )
+    sub = ref.take(slice(m))
     return RunResult(
         t=ref.t[:m],
         state=state[:m],

@@ -75,6 +75,17 @@ class ReferenceSamples:
         """Reference joint angles 2 atan(eta_r), shape (n, 2), rad."""
         return 2.0 * np.arctan(self.eta_r)
 
+    def take(self, index) -> ReferenceSamples:
+        """The samples at ``index`` (a slice or an index array)."""
+        return ReferenceSamples(
+            t=self.t[index],
+            g_r=self.g_r[index],
+            v_r=self.v_r[index],
+            eta_r=self.eta_r[index],
+            eta_r_dot=self.eta_r_dot[index],
+            row=self.row[index],
+        )
+
 
 class Reference:
     """A piecewise-linear velocity table with the reference shape of (36).

@@ -78,10 +78,18 @@ class UndulationSpec(_Strict):
     """Joint-angle correction gain, 1/s (0: pure feedforward)."""
 
 
-def _controller_type(value) -> str:
-    if isinstance(value, dict):
-        return value.get("type", "tf")
-    return getattr(value, "type", "tf")
+def _type_tag(default: str):
+    """A discriminator reading ``type`` from a mapping or a model, ``default`` when absent."""
+
+    def tag(value) -> str:
+        if isinstance(value, dict):
+            return value.get("type", default)
+        return getattr(value, "type", default)
+
+    return tag
+
+
+_controller_type = _type_tag("tf")
 
 
 AnyController = Annotated[
@@ -187,10 +195,7 @@ class MujocoPlantSpec(_Strict):
     """Joint-angle hold around the velocity servos, 1/s (0: plain velocity servo)."""
 
 
-def _plant_type(value) -> str:
-    if isinstance(value, dict):
-        return value.get("type", "kinematic")
-    return getattr(value, "type", "kinematic")
+_plant_type = _type_tag("kinematic")
 
 
 AnyPlant = Annotated[

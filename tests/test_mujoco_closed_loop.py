@@ -10,7 +10,6 @@ from snakectl.controller import TFController
 from snakectl.loop import run_loop
 from snakectl.metrics import position_error, summary_metrics
 from snakectl.plants import KinematicPlant
-from snakectl.reference import ReferenceSamples
 from snakectl.runner import simulate_with_plant
 from snakectl.scenario import load_scenario
 from snakectl.slip import slip_summary
@@ -54,14 +53,7 @@ def _kinematic_restart(scen, run, t_start, t_end):
     k0 = int(np.searchsorted(run.t, t_start))
     k1 = int(np.searchsorted(run.t, t_end))
     sl = slice(k0, k1)
-    ref = ReferenceSamples(
-        t=run.ref.t[sl],
-        g_r=run.ref.g_r[sl],
-        v_r=run.ref.v_r[sl],
-        eta_r=run.ref.eta_r[sl],
-        eta_r_dot=run.ref.eta_r_dot[sl],
-        row=run.ref.row[sl],
-    )
+    ref = run.ref.take(sl)
     plant = KinematicPlant(scen.gamma)
     plant.reset(run.g[k0], run.phi[k0])
     ctl = TFController(scen.controller_config(), run.ctrl_field("alpha")[k0])
