@@ -191,19 +191,8 @@ def run_continuous(
     except KeyboardInterrupt:
         reason, message = "interrupted", f"interrupted by the user at t = {k * dt:.4f} s"
     wall = time.perf_counter() - wall0
-    m = max(1, min(k, n_steps))
-    rs = rh.take(slice(0, 2 * m, 2))
-    return RunResult(
-        t=rs.t,
-        state=state[:m],
-        ctrl=ctrl[:m],
-        ref=rs,
-        controller_ns=tns[:m],
-        completed=reason is None,
-        stop_reason=reason,
-        stop_message=message,
-        wall_s=wall,
-    )
+    rs = rh.take(slice(0, 2 * n_steps, 2))  # the step grid
+    return RunResult.from_buffers(rs, state, ctrl, tns, k, reason, message, wall)
 
 
 __all__ = ["N_X", "run_continuous"]

@@ -73,6 +73,22 @@ class RunResult:
     stop_message: str | None
     wall_s: float
 
+    @classmethod
+    def from_buffers(cls, ref: ReferenceSamples, state, ctrl, controller_ns, m: int, reason, message, wall_s):
+        """The first m samples of a loop's buffers (at least one), stopped for ``reason`` if not None."""
+        m = max(1, min(m, ref.t.size))
+        return cls(
+            t=ref.t[:m],
+            state=state[:m],
+            ctrl=ctrl[:m],
+            ref=ref.take(slice(m)),
+            controller_ns=controller_ns[:m],
+            completed=reason is None,
+            stop_reason=reason,
+            stop_message=message,
+            wall_s=wall_s,
+        )
+
     def ctrl_field(self, name: str) -> np.ndarray:
         """A named block of the controller outputs, shape (n, k)."""
         return self.ctrl[:, OUT_SLICES[name]]
@@ -175,19 +191,7 @@ def run_loop(
         reason, message = "interrupted", f"interrupted by the user at t = {ref.t[k]:.4f} s"
     wall = time.perf_counter() - wall0
     m = k if reason is not None else n
-    m = max(m, 1)
-    sub = ref.take(slice(m))
-    return RunResult(
-        t=ref.t[:m],
-        state=state[:m],
-        ctrl=ctrl[:m],
-        ref=sub,
-        controller_ns=tns[:m],
-        completed=reason is None,
-        stop_reason=reason,
-        stop_message=message,
-        wall_s=wall,
-    )
+    return RunResult.from_buffers(ref, state, ctrl, tns, m, reason, message, wall)
 
 
 __all__ = ["DEFAULT_STOP", "RunResult", "StopConditions", "run_loop"]

@@ -122,19 +122,7 @@ def run_tf_mujoco(
     except KeyboardInterrupt:
         reason, message = "interrupted", f"interrupted by the user at t = {plant.time:.4f} s"
     wall = time.perf_counter() - wall0
-    m = max(1, min(k, n))
-    sub = ref.take(slice(m))
-    return RunResult(
-        t=ref.t[:m],
-        state=state[:m],
-        ctrl=ctrl[:m],
-        ref=sub,
-        controller_ns=tns[:m],
-        completed=reason is None,
-        stop_reason=reason,
-        stop_message=message,
-        wall_s=wall,
-    )
+    return RunResult.from_buffers(ref, state, ctrl, tns, k, reason, message, wall)
 
 
 __all__ = ["run_tf_mujoco"]
