@@ -582,6 +582,18 @@ def _check_semantics(scen: Scenario) -> None:
             f"it cannot drive the {spec.plant.type} plant with a {spec.controller.type} controller.",
             "use control_mode: zoh.",
         )
+    if spec.plant.type == "mujoco":
+        ratio = (1.0 / spec.control_rate_hz) / spec.plant.timestep
+        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+            raise ScenarioError(
+                path,
+                "control_rate_hz",
+                f"the control period {1.0 / spec.control_rate_hz:.6g} s is not a whole number of "
+                f"physics timesteps ({spec.plant.timestep:g} s), so a command could not be held for "
+                "exactly one period.",
+                f"choose control_rate_hz = {1.0 / spec.plant.timestep:g} / n for a whole n, "
+                "or change plant.timestep.",
+            )
     phi = scen.initial_phi()
     margin = scen.spec.stop.singular_margin
     if (

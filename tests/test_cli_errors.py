@@ -196,6 +196,12 @@ CASES = [
     Case("unknown_controller_type", mutated(_set("controller.type", "pid")), "controller.type", ("pid",)),
     Case("mujoco_negative_kv", mutated(_set("plant", {"type": "mujoco", "kv": -1.0})), "plant.kv"),
     Case(
+        "mujoco_rate_not_multiple_of_timestep",
+        mutated(lambda d: d.update(plant={"type": "mujoco", "timestep": 0.003}, control_mode="zoh")),
+        "control_rate_hz",
+        ("timestep",),
+    ),
+    Case(
         "mujoco_continuous_mode", mutated(_set("plant", {"type": "mujoco"})), "control_mode", ("continuous",)
     ),
     Case("missing_reference", mutated(_no_reference), "reference", ("missing",)),
