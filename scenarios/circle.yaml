@@ -32,3 +32,10 @@ reference:
     - {t0: 65.0, t1: 70.0, v: [0.0, 0.0, 0.0]}
 outputs:
   record_rate_hz: 10.0
+expect:
+  - {metric: completed, equals: true}
+  - {metric: slip.worst_wheel_lateral_rms_pct, max: 0.1, note: "measured 0.016"}
+  - {metric: slip.liftoff_fraction_max, max: 0.0}
+  - {metric: slip.replay_drift.position_max_pct_of_path, max: 0.1, note: "measured 0.014"}
+  - {metric: position_error_max_m, max: 0.8, note: "measured 0.723"}
+  - {metric: z_norm_max, max: 0.18, note: "measured 0.160"}

@@ -36,3 +36,24 @@ initial:
 outputs:
   record_rate_hz: 100.0
   figures: true
+# Regression bounds: what the paper claims (no singular shape; exponential convergence at k_g
+# where eta_r is constant; ||z|| bounded but not vanishing while eta_r varies; z continuous
+# except where eta_r jumps) and what was measured (README), with about 10 % of margin.
+expect:
+  - {metric: completed, equals: true}
+  - {metric: phi_abs_max_rad, max: 2.9416, note: "pi - 0.2; measured 2.745"}
+  - {metric: phi_gap_min_rad, min: 0.2, note: "measured 0.352"}
+  - {metric: z_norm_max, max: 2.75, note: "measured 2.499, after t = 51"}
+  - {metric: position_error_max_m, max: 1.2, note: "measured 1.098"}
+  - {metric: z_decay_rate, window: 3, min: 0.95, max: 1.05, note: "k_g = 1; measured 0.992"}
+  - {metric: z_decay_rate, window: 4, min: 0.98, max: 1.02, note: "k_g = 1; measured 1.000"}
+  - {metric: z_norm_max, window: 1, max: 0.3, note: "bounded on [5, 13); measured 0.234"}
+  - {metric: z_norm_final, window: 1, min: 0.1, note: "not vanishing: eta_r_dot is not compensated"}
+  - {metric: jump_ratio, breakpoint: 0, max: 2.0, note: "continuous at t = 5 (ratio 1 = a typical step)"}
+  - {metric: jump_ratio, breakpoint: 1, max: 2.0, note: "continuous at t = 13"}
+  - {metric: jump_ratio, breakpoint: 2, max: 2.0, note: "continuous at t = 21"}
+  - {metric: jump_ratio, breakpoint: 3, max: 2.0, note: "continuous at t = 28"}
+  - {metric: jump_ratio, breakpoint: 4, max: 2.0, note: "continuous at t = 37"}
+  - {metric: jump, breakpoint: 5, min: 0.5, note: "eta_r jumps at t = 45; measured 1.15"}
+  - {metric: jump, breakpoint: 6, min: 0.5, note: "eta_r jumps at t = 51; measured 2.50"}
+  - {metric: jump, breakpoint: 7, min: 0.5, note: "eta_r jumps at t = 55; measured 1.44"}

@@ -28,3 +28,10 @@ reference:
     - {t0: 45.0, t1: 50.0, v: [0.0, 0.0, 0.0]}
 outputs:
   record_rate_hz: 10.0
+expect:
+  - {metric: completed, equals: true}
+  - {metric: slip.worst_wheel_lateral_rms_pct, max: 0.1, note: "measured 0.014"}
+  - {metric: slip.liftoff_fraction_max, max: 0.0}
+  - {metric: slip.replay_drift.position_max_pct_of_path, max: 0.1, note: "measured 0.012"}
+  - {metric: position_error_max_m, max: 0.8, note: "measured 0.719"}
+  - {metric: z_norm_max, max: 0.055, note: "measured 0.049"}

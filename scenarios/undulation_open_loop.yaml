@@ -23,3 +23,9 @@ reference:   # the reference is not tracked; it only gives the position-error co
     - {t0: 0.0, t1: 60.0, v: [0.0, 0.0, 0.0]}
 outputs:
   record_rate_hz: 50.0
+expect:
+  - {metric: completed, equals: true}
+  - {metric: slip.worst_wheel_lateral_rms_pct, max: 0.2, note: "the acceptance bound; measured 0.070"}
+  - {metric: slip.replay_drift.position_max_pct_of_path, max: 0.5, note: "the acceptance bound; measured 0.017"}
+  - {metric: slip.liftoff_fraction_max, max: 0.0}
+  - {metric: slip.replay_drift.path_length_m, min: 5.0, note: "it does move: measured 8.7 m"}

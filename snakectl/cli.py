@@ -1,12 +1,15 @@
 """The command line of snakectl.
 
-``snakectl run SCENARIO... [--out DIR] [--set key=value ...]`` runs scenarios headless;
+``snakectl run SCENARIO... [--out DIR] [--plant P] [--set key=value ...]`` runs scenarios
+headless (a progress bar on a terminal); ``snakectl check ...`` runs them and holds each to its
+``expect:`` bounds; ``snakectl validate SCENARIO...`` checks the files against the schema;
 ``snakectl tf-check SCENARIO...`` prints the transversality certificate over the reference
 shapes a scenario visits.
 
-Exit status: 0 when every run completed (tf-check: every margin above the threshold), 1 when a
-run stopped early (its folder still holds what it recorded and a summary saying why; tf-check:
-a margin below the threshold), 2 for input that cannot be run (a missing or
+Exit status: 0 when every run completed (check: every bound held; tf-check: every margin above
+the threshold), 1 when a run stopped early or failed (its folder still holds what it recorded and
+a summary saying why; check: a bound violated; tf-check: a margin below the threshold); a batch
+goes on after a failed run. 2 for input that cannot be run (a missing or
 malformed scenario, an unknown key, a value out of range, a singular initial shape): then a
 one-paragraph message names the file, the key and the fix, and no run folder is written.
 """
@@ -14,6 +17,7 @@ one-paragraph message names the file, the key and the fix, and no run folder is 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -63,11 +67,44 @@ class _Progress:
             sys.stderr.write("\r" + " " * (len(self.label) + 40) + "\r")
 
 
-def _cmd_run(args) -> int:
+def _overrides(args) -> dict:
+    overrides = _parse_sets(args.set or [])
+    if getattr(args, "plant", None):
+        overrides["plant"] = {"type": args.plant}
+    return overrides
+
+
+def _report(scen, s: dict, out: Path) -> str:
+    m = s["metrics"]
+    state = "completed" if s["completed"] else f"STOPPED ({s['stop_message']})"
+    parts = [f"{scen.spec.name}: {state}", f"t = {s['duration_s']:.3f} s"]
+    if m is None:
+        return "; ".join([*parts, f"-> {out}"])
+    if m["z_norm_max"] is not None:
+        parts.append(f"max ||z|| = {m['z_norm_max']:.4g}")
+    parts += [
+        f"max position error = {m['position_error_max_m']:.4g} m",
+        f"|phi| max = {m['phi_abs_max_rad']:.3f} rad",
+        f"min |phi1 - phi2| = {m['phi_gap_min_rad']:.3f} rad",
+    ]
+    if "slip" in m:
+        sl = m["slip"]
+        parts += [
+            f"worst wheel lateral slip RMS = {sl['worst_wheel_lateral_rms_pct']:.3g} % of speed",
+            f"max lift-off fraction = {sl['liftoff_fraction_max']:.3g}",
+            f"max friction use = {sl['friction_use_max']:.3g}",
+        ]
+    parts.append(f"wall {s['timing']['wall_s']:.2f} s -> {out}")
+    return "; ".join(parts)
+
+
+def _run_all(args, check: bool) -> int:
+    from snakectl.checks import check_expectations
     from snakectl.runner import run_scenario
     from snakectl.scenario import load_scenario
 
-    overrides = _parse_sets(args.set or [])
+    overrides = _overrides(args)
+    # every file is validated before anything runs: bad input runs nothing
     scenarios = [load_scenario(p, overrides) for p in args.scenarios]
     status = EXIT_OK
     for scen in scenarios:
@@ -78,30 +115,62 @@ def _cmd_run(args) -> int:
         else:
             out = Path(args.out) / scen.spec.name
         bar = _Progress(scen.spec.name)
-        outcome = run_scenario(scen, out, progress=bar)
+        try:
+            outcome = run_scenario(scen, out, progress=bar)
+        except ScenarioError as exc:
+            bar.done()
+            print(exc.message, file=sys.stderr)
+            status = max(status, EXIT_BAD_INPUT)
+            continue
+        except Exception as exc:  # a failing run must not stop the batch; report it and go on
+            bar.done()
+            print(
+                f"{scen.spec.name}: FAILED ({type(exc).__name__}: {exc}); "
+                f"the run folder {out} has no summary.",
+                file=sys.stderr,
+            )
+            status = max(status, EXIT_RUN_STOPPED)
+            continue
         bar.done()
         s = outcome.summary
-        m = s["metrics"]
-        state = "completed" if s["completed"] else f"STOPPED ({s['stop_message']})"
-        parts = [f"{scen.spec.name}: {state}", f"t = {s['duration_s']:.3f} s"]
-        if m["z_norm_max"] is not None:
-            parts.append(f"max ||z|| = {m['z_norm_max']:.4g}")
-        parts += [
-            f"max position error = {m['position_error_max_m']:.4g} m",
-            f"|phi| max = {m['phi_abs_max_rad']:.3f} rad",
-            f"min |phi1 - phi2| = {m['phi_gap_min_rad']:.3f} rad",
-        ]
-        if "slip" in m:
-            sl = m["slip"]
-            parts += [
-                f"worst wheel lateral slip RMS = {sl['worst_wheel_lateral_rms_pct']:.3g} % of speed",
-                f"max lift-off fraction = {sl['liftoff_fraction_max']:.3g}",
-                f"max friction use = {sl['friction_use_max']:.3g}",
-            ]
-        parts.append(f"wall {s['timing']['wall_s']:.2f} s -> {out}")
-        print("; ".join(parts))
-        if not s["completed"]:
-            status = EXIT_RUN_STOPPED
+        print(_report(scen, s, out))
+        if not s["completed"] and not check:
+            status = max(status, EXIT_RUN_STOPPED)
+        if check:  # a check fails on a violated bound only (a scenario may expect its run to stop)
+            bad = check_expectations(s, scen.spec.expect)
+            for v in bad:
+                print(f"  VIOLATED {scen.spec.name}: {v.where} {v.message}")
+            if bad:
+                status = max(status, EXIT_RUN_STOPPED)
+            else:
+                print(f"  {scen.spec.name}: all {len(scen.spec.expect)} expectations hold")
+    return status
+
+
+def _cmd_run(args) -> int:
+    return _run_all(args, check=False)
+
+
+def _cmd_check(args) -> int:
+    return _run_all(args, check=True)
+
+
+def _cmd_validate(args) -> int:
+    from snakectl.scenario import load_scenario
+
+    status = EXIT_OK
+    overrides = _overrides(args)
+    for p in args.scenarios:
+        try:
+            scen = load_scenario(p, overrides)
+        except ScenarioError as exc:
+            print(exc.message, file=sys.stderr)
+            status = EXIT_BAD_INPUT
+            continue
+        print(
+            f"{p}: valid ({scen.spec.name}: {scen.spec.plant.type} plant, {scen.spec.controller.type} "
+            f"controller, {scen.duration:g} s, {len(scen.spec.expect)} expectations)"
+        )
     return status
 
 
@@ -166,16 +235,30 @@ def _cmd_tf_check(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="snakectl", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("run", help="run scenarios headless and write their run folders")
-    r.add_argument("scenarios", nargs="+", help="scenario YAML files")
-    r.add_argument("--out", help="run folder (one scenario) or parent folder (several); default runs/NAME")
-    r.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="override a scenario key, dotted (e.g. controller.k_g=2); repeatable",
-    )
-    r.set_defaults(func=_cmd_run)
+    for name, func, help_ in (
+        ("run", _cmd_run, "run scenarios headless and write their run folders"),
+        ("check", _cmd_check, "run scenarios and hold each to its expect: bounds (exit 1 on a violation)"),
+    ):
+        r = sub.add_parser(name, help=help_)
+        r.add_argument("scenarios", nargs="+", help="scenario YAML files")
+        r.add_argument(
+            "--out", help="run folder (one scenario) or parent folder (several); default runs/NAME"
+        )
+        r.add_argument(
+            "--plant", choices=("kinematic", "mujoco"), help="run on this plant (its default settings)"
+        )
+        r.add_argument(
+            "--set",
+            action="append",
+            metavar="KEY=VALUE",
+            help="override a scenario key, dotted (e.g. controller.k_g=2); repeatable",
+        )
+        r.set_defaults(func=func)
+    v = sub.add_parser("validate", help="check scenario files against the schema; run nothing")
+    v.add_argument("scenarios", nargs="+", help="scenario YAML files")
+    v.add_argument("--plant", choices=("kinematic", "mujoco"), help=argparse.SUPPRESS)
+    v.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key")
+    v.set_defaults(func=_cmd_validate)
     c = sub.add_parser("tf-check", help="transversality certificate over the eta_r a scenario visits")
     c.add_argument("scenarios", nargs="+", help="scenario YAML files")
     c.add_argument("--n-theta", type=int, default=32, help="theta3 samples (default 32)")
@@ -189,6 +272,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    # Ctrl-C must stop a run cleanly even when the shell started us with SIGINT ignored (as it
+    # does for background jobs): the loops turn it into a run that stops with what it recorded
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

@@ -65,6 +65,9 @@ def breakpoint_jumps(run: RunResult, breakpoints) -> list[dict]:
                 "z_after": float(np.linalg.norm(z[k])),
                 "jump": float(np.linalg.norm(z[k] - z[k - 1])),
                 "typical_step": float(np.median(steps)) if steps.size else 0.0,
+                "jump_ratio": float(np.linalg.norm(z[k] - z[k - 1]) / max(np.median(steps), 1e-300))
+                if steps.size
+                else None,
             }
         )
     return out

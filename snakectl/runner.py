@@ -9,7 +9,6 @@ is kept.
 from __future__ import annotations
 
 import json
-import math
 import platform
 import sys
 import time
@@ -30,8 +29,12 @@ from snakectl.mujoco_loop import run_tf_mujoco
 from snakectl.open_loop import OpenLoopController
 from snakectl.plants import STATE_SIZE, KinematicPlant, PlantError
 from snakectl.plants.mujoco_plant import MujocoPlant, MujocoPlantConfig
+from snakectl.recording import write_empty_recording, write_recording
 from snakectl.scenario import Scenario
 from snakectl.slip import slip_series, slip_summary
+
+#: Width of a wheel as drawn, m (the MuJoCo model's visual cylinders have the same).
+_WHEEL_WIDTH = 0.04
 
 
 @dataclass
@@ -220,8 +223,30 @@ def _physics_validation(plant: MujocoPlant, result: RunResult, scen: Scenario):
     return summary, ts
 
 
-def _finite_or_none(x):
-    return float(x) if x is not None and math.isfinite(x) else None
+def _nanmin(a):
+    a = np.asarray(a, float)
+    return float(np.min(a[np.isfinite(a)])) if np.any(np.isfinite(a)) else None
+
+
+def _interrupted_before_start(scen: Scenario, out: Path) -> RunOutcome:
+    """Ctrl-C while the run was being set up: an honest, empty result."""
+    summary = {
+        "scenario": scen.spec.name,
+        "scenario_file": str(scen.path),
+        "plant": scen.spec.plant.type,
+        "controller": scen.spec.controller.type,
+        "duration_s": 0.0,
+        "duration_requested_s": scen.duration,
+        "completed": False,
+        "stop_reason": "interrupted",
+        "stop_message": "interrupted by the user before the first control step",
+        "metrics": None,
+        "files": ["recording.rrd"],
+        "versions": _versions(),
+    }
+    write_empty_recording(out / "recording.rrd", summary, scen.text)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return RunOutcome(summary=summary, result=None, out_dir=out)
 
 
 def run_scenario(scen: Scenario, out_dir, progress=None) -> RunOutcome:
@@ -262,7 +287,10 @@ def run_scenario(scen: Scenario, out_dir, progress=None) -> RunOutcome:
     c0 = time.perf_counter()
     simulate(scen, n_steps=3)
     compile_s = time.perf_counter() - c0
-    result, init, plant = simulate_with_plant(scen, progress=progress)
+    try:
+        result, init, plant = simulate_with_plant(scen, progress=progress)
+    except KeyboardInterrupt:
+        return _interrupted_before_start(scen, out)
     rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows if a < scen.duration]
     metrics = summary_metrics(result, rows)
     idx = _record_indices(result, scen.dt, scen.spec.outputs.record_rate_hz)
@@ -302,8 +330,8 @@ def run_scenario(scen: Scenario, out_dir, progress=None) -> RunOutcome:
         "metrics": metrics,
         "transversality_along_run": {
             "sample_rate_hz": scen.spec.outputs.record_rate_hz,
-            "sigma_min_H_min": _finite_or_none(np.nanmin(ts["sigma_min_H"])),
-            "tf_gap_min": _finite_or_none(np.nanmin(ts["tf_gap"])),
+            "sigma_min_H_min": _nanmin(ts["sigma_min_H"]),
+            "tf_gap_min": _nanmin(ts["tf_gap"]),
         },
         "timing": {
             "wall_s": result.wall_s,
@@ -317,6 +345,18 @@ def run_scenario(scen: Scenario, out_dir, progress=None) -> RunOutcome:
         "versions": _versions(),
         "command": " ".join(sys.argv),
     }
+    if isinstance(plant, MujocoPlant):
+        cfg = plant.config.model
+        geometry = {
+            "wheel_radius": cfg.wheel_radius,
+            "wheel_width": _WHEEL_WIDTH,
+            "track": cfg.track,
+            "height": cfg.wheel_radius,
+        }
+    else:
+        geometry = {"wheel_radius": 0.1, "wheel_width": _WHEEL_WIDTH, "track": 0.3, "height": 0.1}
+    write_recording(out / "recording.rrd", summary, scen.text, ts, scen.gamma, geometry)
+    summary["files"].append("recording.rrd")
     tmp = out / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2, allow_nan=False))
     tmp.replace(out / "summary.json")

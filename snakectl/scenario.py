@@ -107,15 +107,75 @@ class RowSpec(_Strict):
     dv_dt: Vec3 = [0.0, 0.0, 0.0]
 
 
+class GeneratorSpec(_Strict):
+    """A named reference motion, expanded into table rows (rest, ramp, motion, ramp, rest)."""
+
+    type: Literal["straight_line", "circle", "figure_eight", "lateral_shift", "turn_in_place"]
+    speed: PositiveFloat = 0.4
+    """Longitudinal (lateral for lateral_shift) speed, m/s; unused by turn_in_place."""
+    radius: PositiveFloat = 4.0
+    """Circle and figure-eight radius, m."""
+    rate: PositiveFloat = 0.4
+    """Turn rate of turn_in_place, rad/s."""
+    duration: PositiveFloat = 40.0
+    """Time at full speed, s (figure_eight: per loop)."""
+    ramp: Annotated[float, Field(ge=0.0)] = 5.0
+    """Linear ramp up and down, s (0: steps)."""
+    rest: Annotated[float, Field(ge=0.0)] = 5.0
+    """Rest before and after, s."""
+
+    def rows(self) -> list[dict]:
+        """The table rows this motion stands for."""
+        if self.type == "straight_line":
+            legs = [(self.speed, 0.0, 0.0)]
+        elif self.type == "circle":
+            legs = [(self.speed, 0.0, self.speed / self.radius)]
+        elif self.type == "figure_eight":
+            w = self.speed / self.radius
+            legs = [(self.speed, 0.0, w), (self.speed, 0.0, -w)]
+        elif self.type == "lateral_shift":
+            legs = [(0.0, -self.speed, 0.0)]
+        else:
+            legs = [(0.0, 0.0, self.rate)]
+        rows, t = [], 0.0
+        zero = [0.0, 0.0, 0.0]
+
+        def add(t0, dur, v, dv=zero):
+            rows.append({"t0": t0, "t1": t0 + dur, "v": list(v), "dv_dt": list(dv)})
+            return t0 + dur
+
+        if self.rest > 0:
+            t = add(t, self.rest, zero)
+        first, last = legs[0], legs[-1]
+        if self.ramp > 0:
+            t = add(t, self.ramp, zero, [c / self.ramp for c in first])
+        for leg in legs:
+            t = add(t, self.duration, leg)
+        if self.ramp > 0:
+            t = add(t, self.ramp, last, [-c / self.ramp for c in last])
+        if self.rest > 0:
+            t = add(t, self.rest, zero)
+        return rows
+
+
 class ReferenceSpec(_Strict):
-    """The reference motion."""
+    """The reference motion: a table of rows, or a named generator."""
 
     beta: PositiveFloat = 0.01
     """Regularisation of theta_r_dot / v_r1 in (36), (m/s)^2."""
     g0: Vec3 = [0.0, 0.0, 0.0]
     """g_r(0): x m, y m, theta rad."""
-    table: Annotated[list[RowSpec], Field(min_length=1)]
+    table: Annotated[list[RowSpec], Field(min_length=1)] | None = None
     """Rows contiguous from t = 0 (each t0 equal to the previous t1), covering the duration."""
+    generator: GeneratorSpec | None = None
+    """A named motion instead of a table."""
+
+    @property
+    def rows(self) -> list[RowSpec]:
+        """The table, given or generated."""
+        if self.table is not None:
+            return self.table
+        return [RowSpec(**r) for r in self.generator.rows()]
 
 
 class InitialSpec(_Strict):
@@ -220,6 +280,22 @@ class OutputSpec(_Strict):
     """Write the PNG figures."""
 
 
+class ExpectSpec(_Strict):
+    """A bound on a summary metric (see :mod:`snakectl.checks`)."""
+
+    metric: Annotated[str, Field(min_length=1)]
+    """Dotted path in summary.json; a bare name is looked up under ``metrics``."""
+    window: Annotated[int, Field(ge=0)] | None = None
+    """Index of a reference-table row: the metric of ``metrics.windows[window]``."""
+    breakpoint: Annotated[int, Field(ge=0)] | None = None
+    """Index of a row boundary: the metric of ``metrics.breakpoints[breakpoint]``."""
+    min: float | None = None
+    max: float | None = None
+    equals: bool | int | float | str | None = None
+    note: str = ""
+    """Why this bound (what the paper claims, what was measured, the margin)."""
+
+
 class ScenarioSpec(_Strict):
     """A whole scenario file."""
 
@@ -244,6 +320,8 @@ class ScenarioSpec(_Strict):
     initial: InitialSpec = InitialSpec()
     stop: StopSpec = StopSpec()
     outputs: OutputSpec = OutputSpec()
+    expect: list[ExpectSpec] = []
+    """Bounds that ``snakectl check`` and the regression tests hold the run to."""
 
 
 class Scenario:
@@ -283,7 +361,7 @@ class Scenario:
     def rows(self) -> list[tuple[float, float]]:
         """The reference table's rows (t0, t1) on the run's (scaled) time axis, s."""
         s = self.time_scale
-        return [(r.t0 * s, r.t1 * s) for r in self.spec.reference.table]
+        return [(r.t0 * s, r.t1 * s) for r in self.spec.reference.rows]
 
     @property
     def n_steps(self) -> int:
@@ -339,7 +417,7 @@ class Scenario:
         s = self.time_scale
         segs = [
             Segment(row.t0 * s, row.t1 * s, tuple(v / s for v in row.v), tuple(a / s**2 for a in row.dv_dt))
-            for row in r.table
+            for row in r.rows
         ]
         return Reference(segs, self.gamma, r.beta / s**2, r.g0)
 
@@ -541,8 +619,16 @@ def _check_semantics(scen: Scenario) -> None:
     """
     path = str(scen.path)
     spec = scen.spec
+    ref = spec.reference
+    if (ref.table is None) == (ref.generator is None):
+        raise ScenarioError(
+            path,
+            "reference",
+            "give exactly one of 'table' and 'generator'.",
+            "keep the table, or replace it by a generator (scenarios/README.md).",
+        )
     t = 0.0
-    for k, row in enumerate(spec.reference.table):
+    for k, row in enumerate(ref.rows):
         if abs(row.t0 - t) > 1e-9:
             raise ScenarioError(
                 path,

@@ -23,13 +23,19 @@ def _models_in(ann):
     return out
 
 
+def _holds_list(ann) -> bool:
+    if typing.get_origin(ann) is list:
+        return True
+    return any(_holds_list(a) for a in typing.get_args(ann))
+
+
 def leaf_keys(model, prefix=""):
     for name, field in model.model_fields.items():
         subs = _models_in(field.annotation)
         if not subs:
             yield prefix + name
             continue
-        is_list = typing.get_origin(field.annotation) is list
+        is_list = _holds_list(field.annotation)
         for sub in subs:
             yield from leaf_keys(sub, f"{prefix}{name}{'[k]' if is_list else ''}.")
 
