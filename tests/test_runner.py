@@ -68,3 +68,38 @@ def test_a_run_that_stops_keeps_its_record_and_says_why(tmp_path):
     ts = np.load(tmp_path / "r" / "timeseries.npz")
     assert ts["t"][-1] <= s["duration_s"] + 1e-9
     assert np.all(np.isfinite(ts["z_norm"]))
+
+
+def test_check_names_a_violated_bound_and_fails(tmp_path):
+    path = short_paper(tmp_path, duration=2.0)
+    import yaml as _yaml
+
+    data = _yaml.safe_load(path.read_text())
+    data["expect"] = [{"metric": "z_norm_max", "max": 1e-6}, {"metric": "completed", "equals": True}]
+    path.write_text(_yaml.safe_dump(data))
+    res = subprocess.run(
+        [sys.executable, "-m", "snakectl.cli", "check", str(path), "--out", str(tmp_path / "c")],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert "VIOLATED" in res.stdout and "z_norm_max" in res.stdout
+    assert "completed" not in res.stdout.split("VIOLATED", 1)[1].split("\n")[0]  # the other bound held
+    ok = subprocess.run(
+        [sys.executable, "-m", "snakectl.cli", "validate", str(path)], capture_output=True, text=True
+    )
+    assert ok.returncode == 0 and "valid" in ok.stdout
+
+
+def test_a_stopped_run_keeps_a_valid_recording(tmp_path):
+    path = short_paper(tmp_path, duration=20.0, stop={"singular_margin": 0.6})
+    subprocess.run(
+        [sys.executable, "-m", "snakectl.cli", "run", str(path), "--out", str(tmp_path / "r")],
+        capture_output=True,
+        text=True,
+    )
+    rerun = str(Path(sys.executable).with_name("rerun"))
+    res = subprocess.run(
+        [rerun, "rrd", "verify", str(tmp_path / "r" / "recording.rrd")], capture_output=True, text=True
+    )
+    assert res.returncode == 0, res.stdout + res.stderr
