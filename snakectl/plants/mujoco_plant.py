@@ -205,18 +205,7 @@ class MujocoPlant:
         self._iv, self._fv, self._st = iv, fv, st
         self._lifted = np.zeros(6, dtype=np.int64)
         self._blocks = [np.empty((_BLOCK, self.layout.width))]
-        K.log_row(
-            self._blocks[0][0],
-            self.timestep,
-            d.qpos,
-            d.qvel,
-            d.ctrl,
-            d.actuator_force,
-            d.sensordata,
-            iv,
-            st,
-            self.gamma,
-        )
+        self._blocks[0][0] = self.snapshot_row()
         st[K.S_ROW] = 1.0
 
     def _yaw(self) -> float:
