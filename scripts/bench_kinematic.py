@@ -3,8 +3,11 @@
 Prints, on this machine:
 
 * the median time of one controller evaluation (transverse function, its derivatives and the
-  law (24)-(25)) as called by the loop, against the same code run as plain Python/numpy
-  (numba disabled, in a subprocess of this run): target <= 25 us;
+  law (24)-(25)) inside a compiled loop, as the MuJoCo and continuous loops run it: target
+  <= 5 us; the same evaluation called once from Python (the kernel plus numba's dispatch),
+  against the same code run as plain Python/numpy (numba disabled, in a subprocess of this
+  run); and through the Python Controller protocol (``TFController.command`` with an
+  ``Observation``), as the zero-order-hold loop on the kinematic plant calls it;
 * the wall time of the 60 s paper scenario at a 1 kHz control rate on the kinematic plant, in
   both control modes (zero-order hold and continuous-time RK4), against the simulated time:
   target <= 2 s.
@@ -29,7 +32,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_section5.yaml"
-TARGET_CONTROLLER_US = 25.0
+TARGET_CONTROLLER_US = 5.0
 TARGET_RUN_S = 2.0
 
 
@@ -48,9 +51,36 @@ def machine() -> str:
     )
 
 
+def time_law_in_kernel(states_file: str, reps: int) -> float:
+    """Median over the stored states of one control_law evaluation inside a compiled loop, us:
+    what the compiled loops (MuJoCo, continuous RK4) pay per evaluation, without the cost of a
+    call from Python."""
+    import numba
+
+    from snakectl.control.tf.law import OUT_SIZE, control_law
+
+    @numba.njit
+    def repeat(g, phi, g_r, v_r, eta_r, eta_r_dot, th3, Q, cp, out, n):
+        for _ in range(n):
+            control_law(g, phi, g_r, v_r, eta_r, eta_r_dot, th3, Q, cp, out)
+
+    d = np.load(states_file)
+    cp = d["cp"]
+    out = np.zeros(OUT_SIZE)
+    per = []
+    for k in range(d["g"].shape[0]):
+        a = (d["g"][k], d["phi"][k], d["g_r"][k], d["v_r"][k], d["eta_r"][k], d["eta_r_dot"][k])
+        Q = np.ascontiguousarray(d["alpha"][k, 1:].reshape(3, 3))
+        repeat(*a, float(d["alpha"][k, 0]), Q, cp, out, 1)  # compile (first state only)
+        t0 = time.perf_counter_ns()
+        repeat(*a, float(d["alpha"][k, 0]), Q, cp, out, reps)
+        per.append((time.perf_counter_ns() - t0) / reps / 1e3)
+    return float(np.median(per))
+
+
 def time_law(states_file: str, reps: int) -> float:
     """Median wall time of one control_law call over the stored states, us."""
-    from snakectl.controller import OUT_SIZE, control_law
+    from snakectl.control.tf.law import OUT_SIZE, control_law
 
     d = np.load(states_file)
     cp = d["cp"]
@@ -79,12 +109,44 @@ def time_law(states_file: str, reps: int) -> float:
     return float(np.median(per))
 
 
+def time_protocol(states_file: str, reps: int) -> float:
+    """Median wall time of one ``TFController.command`` call (Observation in, output out), us."""
+    from snakectl.control.base import Observation
+    from snakectl.control.tf import TFController, TFControllerSpec
+
+    d = np.load(states_file)
+    ctl = TFController(TFControllerSpec())
+    obs = [
+        Observation(
+            0.0,
+            d["g"][k],
+            d["phi"][k],
+            np.zeros(2),
+            d["g_r"][k],
+            d["v_r"][k],
+            d["eta_r"][k],
+            d["eta_r_dot"][k],
+        )
+        for k in range(d["g"].shape[0])
+    ]
+    ctl.set_alpha(d["alpha"][0])
+    ctl.command(obs[0], 1e-3)  # compile
+    per = []
+    for k, o in enumerate(obs):
+        ctl.set_alpha(d["alpha"][k])
+        t0 = time.perf_counter_ns()
+        for _ in range(reps):
+            ctl.command(o, 0.0)
+        per.append((time.perf_counter_ns() - t0) / reps / 1e3)
+    return float(np.median(per))
+
+
 def sample_states(path: str, n: int) -> None:
-    from snakectl.runner import simulate
-    from snakectl.scenario import load_scenario
+    from snakectl.io.loading import load_scenario
+    from snakectl.io.run import simulate_scenario
 
     scen = load_scenario(PAPER, {"control_mode": "zoh", "control_rate_hz": 1000.0})
-    run, _ = simulate(scen)
+    run, _, _, _ = simulate_scenario(scen)
     idx = np.linspace(0, run.t.size - 1, n).astype(int)
     np.savez(
         path,
@@ -94,21 +156,23 @@ def sample_states(path: str, n: int) -> None:
         v_r=run.ref.v_r[idx],
         eta_r=run.ref.eta_r[idx],
         eta_r_dot=run.ref.eta_r_dot[idx],
-        alpha=run.ctrl_field("alpha")[idx],
-        cp=scen.controller_config().packed(),
+        alpha=run.signal("alpha")[idx],
+        cp=scen.controller_spec().packed(),
     )
 
 
 def time_run(mode: str, repeats: int) -> tuple[float, float]:
-    from snakectl.runner import simulate
-    from snakectl.scenario import load_scenario
+    from snakectl.io.loading import load_scenario
+    from snakectl.io.run import simulate_scenario
 
     scen = load_scenario(PAPER, {"control_mode": mode, "control_rate_hz": 1000.0})
-    simulate(load_scenario(PAPER, {"control_mode": mode, "control_rate_hz": 1000.0, "duration": 1.0}))
+    simulate_scenario(
+        load_scenario(PAPER, {"control_mode": mode, "control_rate_hz": 1000.0, "duration": 1.0})
+    )
     walls = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        run, _ = simulate(scen)
+        run, _, _, _ = simulate_scenario(scen)
         walls.append(time.perf_counter() - t0)
         assert run.completed, run.stop_message
     return float(np.median(walls)), scen.spec.duration
@@ -130,7 +194,9 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         states = str(Path(tmp) / "states.npz")
         sample_states(states, args.states)
+        in_kernel = time_law_in_kernel(states, reps=200)
         compiled = time_law(states, reps=50)
+        protocol = time_protocol(states, reps=50)
         env = dict(os.environ, NUMBA_DISABLE_JIT="1")
         res = subprocess.run(
             [sys.executable, __file__, "--_law-only", states],
@@ -140,14 +206,22 @@ def main() -> int:
             check=True,
         )
         plain = json.loads(res.stdout.strip().splitlines()[-1])["us"]
-    verdict = "ok" if compiled <= TARGET_CONTROLLER_US else "MISSED"
-    ok &= compiled <= TARGET_CONTROLLER_US
+    verdict = "ok" if in_kernel <= TARGET_CONTROLLER_US else "MISSED"
+    ok &= in_kernel <= TARGET_CONTROLLER_US
     print(
         f"controller evaluation (TF + derivatives + law), median over {args.states} states of the paper run:"
     )
     print(
-        f"  compiled {compiled:8.2f} us   plain Python/numpy {plain:8.1f} us   "
-        f"speed-up x{plain / compiled:.1f}   target <= {TARGET_CONTROLLER_US:g} us: {verdict}"
+        f"  inside a compiled loop {in_kernel:6.2f} us   target <= {TARGET_CONTROLLER_US:g} us: {verdict}"
+        "   (what the MuJoCo and continuous loops pay)"
+    )
+    print(
+        f"  one call from Python   {compiled:6.2f} us   plain Python/numpy {plain:8.1f} us   "
+        f"speed-up x{plain / compiled:.1f}"
+    )
+    print(
+        f"  through the Controller protocol (TFController.command, Observation): {protocol:.2f} us "
+        f"(x{protocol / compiled:.2f} of the call from Python; what the Python hold loop pays)"
     )
     print(
         "paper scenario, 60 s simulated, 1 kHz control rate, kinematic plant (median of "

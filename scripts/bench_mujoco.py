@@ -8,7 +8,7 @@ noisy): the wall time per physics step of
   slip log on (one row per physics step), on the time-scaled paper scenario (the loop's own
   wall time: building the model, settling and choosing alpha(0) are set-up, not per step);
 
-their ratio (target <= 2.0), and the real-time factor of the whole time-scaled paper scenario
+their ratio (target <= 1.6), and the real-time factor of the whole time-scaled paper scenario
 (``scenarios/paper_section5_mujoco_slow.yaml``) as it is shipped.
 
 Usage: ``python scripts/bench_mujoco.py [--check] [--skip-full]``.
@@ -24,12 +24,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from snakectl.runner import simulate_with_plant
-from snakectl.scenario import load_scenario
+from snakectl.io.loading import load_scenario
+from snakectl.io.run import simulate_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SLOW = ROOT / "scenarios" / "paper_section5_mujoco_slow.yaml"
-TARGET_RATIO = 2.0
+TARGET_RATIO = 1.6
 
 
 def bare(plant, n: int) -> float:
@@ -50,7 +50,7 @@ def closed_loop(sim_s: float) -> tuple[float, object]:
             "plant.timestep": 0.001,
         },
     )
-    run, _, plant = simulate_with_plant(scen)
+    run, _, plant, _ = simulate_scenario(scen)
     wall = run.wall_s  # the loop itself: model building, settling and alpha(0) are set-up
     steps = round(run.t[-1] / plant.timestep)
     assert plant.slip_log().shape[0] >= steps, "slip log is not at every physics step"
@@ -62,28 +62,29 @@ def main() -> int:
     ap.add_argument("--check", action="store_true", help="exit 1 if the target is missed")
     ap.add_argument("--skip-full", action="store_true", help="skip the full time-scaled run")
     ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per closed-loop sample")
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
 
     closed_loop(1.0)  # compile the kernels
     loops, bares = [], []
-    for _ in range(args.repeats):
+    for _ in range(args.repeats):  # each pair back to back: the ratio survives the machine's drifts
         per_loop, plant = closed_loop(args.seconds)
         loops.append(per_loop)
         bares.append(bare(plant, round(args.seconds / plant.timestep)))
+    ratios = np.array(loops) / np.array(bares)
     loop_us, bare_us = 1e6 * float(np.median(loops)), 1e6 * float(np.median(bares))
-    ratio = loop_us / bare_us
+    ratio = float(np.median(ratios))
     ok = ratio <= TARGET_RATIO
     print(f"per physics step (median of {args.repeats}, {args.seconds:g} s simulated each, timestep 1 ms):")
     print(f"  bare mj_step loop        {bare_us:7.2f} us")
     print(
-        f"  TF closed loop + slip log {loop_us:6.2f} us   ratio {ratio:.2f}   "
-        f"target <= {TARGET_RATIO:g}: {'ok' if ok else 'MISSED'}"
+        f"  TF closed loop + slip log {loop_us:6.2f} us   ratio {ratio:.2f} (median of the pairs; "
+        f"{ratios.min():.2f} to {ratios.max():.2f})   target <= {TARGET_RATIO:g}: {'ok' if ok else 'MISSED'}"
     )
     if not args.skip_full:
         scen = load_scenario(SLOW)
         t0 = time.perf_counter()
-        run, _, _ = simulate_with_plant(scen)
+        run, _, _, _ = simulate_scenario(scen)
         wall = time.perf_counter() - t0
         print(
             f"time-scaled paper scenario (s = {scen.time_scale:g}, {scen.duration:g} s simulated, "

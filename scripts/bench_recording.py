@@ -17,9 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from snakectl.recording import write_recording
-from snakectl.runner import run_scenario, simulate
-from snakectl.scenario import load_scenario
+from snakectl.io.loading import load_scenario
+from snakectl.io.recording import write_recording
+from snakectl.io.run import run_scenario, simulate_scenario
+from snakectl.plants.base import Geometry
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_section5.yaml"
@@ -37,7 +38,7 @@ def main() -> int:
         ts = dict(np.load(Path(tmp) / "warm" / "timeseries.npz"))
         loops, recs = [], []
         for i in range(args.repeats):
-            run, _ = simulate(scen)
+            run, _, _, _ = simulate_scenario(scen)
             loops.append(run.wall_s)
             t0 = time.perf_counter()
             write_recording(
@@ -46,7 +47,7 @@ def main() -> int:
                 scen.text,
                 ts,
                 scen.gamma,
-                {"wheel_radius": 0.1, "wheel_width": 0.04, "track": 0.3, "height": 0.1},
+                Geometry(),
             )
             recs.append(time.perf_counter() - t0)
     loop, rec = float(np.median(loops)), float(np.median(recs))

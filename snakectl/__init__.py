@@ -1,1 +1,39 @@
+"""snakectl: transverse-function feedback control of a three-segment wheeled snake.
 
+The package is layered, lower layers knowing nothing of higher ones::
+
+    core, lie  <  kinematics  <  control, reference  <  plants  <  sim  <  analysis  <  io  <  cli
+
+The names below are the public way in for scripts and extensions (``docs/extending.md``); they
+are loaded on first use, so that importing a low layer does not import the high ones.
+"""
+
+from importlib import import_module
+
+_PUBLIC = {
+    "register": "snakectl.core.registry",
+    "unregister": "snakectl.core.registry",
+    "Spec": "snakectl.core.spec",
+    "StopReason": "snakectl.core.stop",
+    "Controller": "snakectl.control.base",
+    "ControllerBase": "snakectl.control.base",
+    "CompiledController": "snakectl.control.base",
+    "ContinuousForm": "snakectl.control.base",
+    "Observation": "snakectl.control.base",
+    "Signals": "snakectl.control.base",
+    "Plant": "snakectl.plants.base",
+    "PlantError": "snakectl.plants.base",
+    "Geometry": "snakectl.plants.base",
+    "STATE": "snakectl.plants.base",
+    "load_scenario": "snakectl.io.loading",
+    "run_scenario": "snakectl.io.run",
+    "ScenarioError": "snakectl.io.errors",
+}
+
+__all__ = sorted(_PUBLIC)
+
+
+def __getattr__(name):
+    if name in _PUBLIC:
+        return getattr(import_module(_PUBLIC[name]), name)
+    raise AttributeError(f"module 'snakectl' has no attribute {name!r}")

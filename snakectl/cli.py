@@ -4,7 +4,9 @@
 headless (a progress bar on a terminal); ``snakectl check ...`` runs them and holds each to its
 ``expect:`` bounds; ``snakectl validate SCENARIO...`` checks the files against the schema;
 ``snakectl tf-check SCENARIO...`` prints the transversality certificate over the reference
-shapes a scenario visits.
+shapes a scenario visits. ``--plugin MODULE`` (any command, repeatable) imports a module or a
+``.py`` file first, so that the components it registers can be named in scenarios
+(``docs/extending.md``).
 
 Exit status: 0 when every run completed (check: every bound held; tf-check: every margin above
 the threshold), 1 when a run stopped early or failed (its folder still holds what it recorded and
@@ -17,13 +19,16 @@ one-paragraph message names the file, the key and the fix, and no run folder is 
 from __future__ import annotations
 
 import argparse
+import importlib
+import importlib.util
 import signal
 import sys
 from pathlib import Path
 
 import yaml
 
-from snakectl.errors import ScenarioError
+from snakectl.core import registry
+from snakectl.io.errors import ScenarioError
 
 EXIT_OK = 0
 EXIT_RUN_STOPPED = 1
@@ -49,21 +54,30 @@ def _parse_sets(items: list[str]) -> dict:
 
 
 class _Progress:
-    """A one-line progress bar on a terminal; silent otherwise."""
+    """Progress on stderr: a one-line bar (``bar``, the default on a terminal), a line per tenth
+    of the run (``lines``, for logs), or nothing (``none``, the default otherwise)."""
 
-    def __init__(self, label: str):
+    def __init__(self, label: str, mode: str | None):
         self.label = label
-        self.on = sys.stderr.isatty()
+        self.mode = mode or ("bar" if sys.stderr.isatty() else "none")
+        self._tenth = -1
+
+    def started(self) -> None:
+        if self.mode == "lines":
+            print(f"{self.label}: started", file=sys.stderr, flush=True)
 
     def __call__(self, k: int, n: int) -> None:
-        if self.on:
-            frac = k / max(1, n - 1)
+        frac = k / max(1, n - 1)
+        if self.mode == "bar":
             bar = "#" * int(30 * frac)
             sys.stderr.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}%")
             sys.stderr.flush()
+        elif self.mode == "lines" and k > 0 and int(10 * frac) > self._tenth:
+            self._tenth = int(10 * frac)
+            print(f"{self.label}: {100 * frac:.0f}% ({k} of {n} control steps)", file=sys.stderr, flush=True)
 
     def done(self) -> None:
-        if self.on:
+        if self.mode == "bar":
             sys.stderr.write("\r" + " " * (len(self.label) + 40) + "\r")
 
 
@@ -99,9 +113,9 @@ def _report(scen, s: dict, out: Path) -> str:
 
 
 def _run_all(args, check: bool) -> int:
-    from snakectl.checks import check_expectations
-    from snakectl.runner import run_scenario
-    from snakectl.scenario import load_scenario
+    from snakectl.analysis.checks import check_expectations
+    from snakectl.io.loading import load_scenario
+    from snakectl.io.run import run_scenario
 
     overrides = _overrides(args)
     # every file is validated before anything runs: bad input runs nothing
@@ -114,9 +128,9 @@ def _run_all(args, check: bool) -> int:
             out = Path(args.out)
         else:
             out = Path(args.out) / scen.spec.name
-        bar = _Progress(scen.spec.name)
+        bar = _Progress(scen.spec.name, args.progress)
         try:
-            outcome = run_scenario(scen, out, progress=bar)
+            outcome = run_scenario(scen, out, progress=bar, on_start=bar.started)
         except ScenarioError as exc:
             bar.done()
             print(exc.message, file=sys.stderr)
@@ -156,7 +170,7 @@ def _cmd_check(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from snakectl.scenario import load_scenario
+    from snakectl.io.loading import load_scenario
 
     status = EXIT_OK
     overrides = _overrides(args)
@@ -175,17 +189,17 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_tf_check(args) -> int:
-    from snakectl.certificate import certify
-    from snakectl.reference import visited_shapes
-    from snakectl.scenario import load_scenario
+    from snakectl.control.tf.certificate import certify
+    from snakectl.io.loading import load_scenario
+    from snakectl.reference.table import visited_shapes
 
     status = EXIT_OK
     for path in args.scenarios:
         scen = load_scenario(path, _parse_sets(args.set or []))
-        if not scen.is_tf:
-            print(f"{scen.spec.name}: open-loop controller, no transverse function to certify")
+        cfg = scen.controller_spec()
+        if not hasattr(cfg, "tf"):
+            print(f"{scen.spec.name}: the {cfg.type} controller has no transverse function to certify")
             continue
-        cfg = scen.controller_config()
         times, shapes = visited_shapes(scen.reference(), scen.duration, step=args.step * scen.time_scale)
         cert = certify(
             cfg.tf, cfg.gamma, shapes, n_theta=args.n_theta, n_rot=args.n_rot, threshold=args.threshold
@@ -232,7 +246,46 @@ def _cmd_tf_check(args) -> int:
     return status
 
 
+def _load_plugin(name: str) -> None:
+    """Import a module by dotted name, or a ``.py`` file by path, for its registrations."""
+    try:
+        if name.endswith(".py"):
+            path = Path(name)
+            spec = importlib.util.spec_from_file_location(f"snakectl_plugin_{path.stem}", path)
+            if spec is None or not path.is_file():
+                raise FileNotFoundError(f"no such file {path}")
+            module = importlib.util.module_from_spec(spec)
+            sys.modules[spec.name] = module
+            spec.loader.exec_module(module)
+        else:
+            importlib.import_module(name)
+    except Exception as exc:  # the user's code: report it as bad input, not a traceback
+        raise ScenarioError(
+            name,
+            None,
+            f"the plugin could not be imported ({type(exc).__name__}: {exc}).",
+            "give --plugin a module importable from here (dotted name) or a .py file path.",
+        ) from None
+
+
+def _add_common(sp) -> None:
+    sp.add_argument(
+        "--plugin",
+        action="append",
+        metavar="MODULE",
+        help="import a module (dotted name) or a .py file that registers components; repeatable",
+    )
+    sp.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a scenario key, dotted (e.g. controller.k_g=2); repeatable",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
+    import snakectl.plants  # noqa: F401  (registers the built-in plants: the --plant choices)
+
     p = argparse.ArgumentParser(prog="snakectl", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
     for name, func, help_ in (
@@ -245,19 +298,22 @@ def build_parser() -> argparse.ArgumentParser:
             "--out", help="run folder (one scenario) or parent folder (several); default runs/NAME"
         )
         r.add_argument(
-            "--plant", choices=("kinematic", "mujoco"), help="run on this plant (its default settings)"
+            "--plant",
+            metavar="TYPE",
+            help=f"run on this plant with its default settings: {', '.join(registry.types('plant'))}, "
+            "or one a --plugin registers",
         )
         r.add_argument(
-            "--set",
-            action="append",
-            metavar="KEY=VALUE",
-            help="override a scenario key, dotted (e.g. controller.k_g=2); repeatable",
+            "--progress",
+            choices=("bar", "lines", "none"),
+            help="progress on stderr (default: bar on a terminal, none otherwise)",
         )
+        _add_common(r)
         r.set_defaults(func=func)
     v = sub.add_parser("validate", help="check scenario files against the schema; run nothing")
     v.add_argument("scenarios", nargs="+", help="scenario YAML files")
-    v.add_argument("--plant", choices=("kinematic", "mujoco"), help=argparse.SUPPRESS)
-    v.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key")
+    v.add_argument("--plant", help=argparse.SUPPRESS)
+    _add_common(v)
     v.set_defaults(func=_cmd_validate)
     c = sub.add_parser("tf-check", help="transversality certificate over the eta_r a scenario visits")
     c.add_argument("scenarios", nargs="+", help="scenario YAML files")
@@ -266,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--step", type=float, default=0.25, help="time step for sampling eta_r, s")
     c.add_argument("--threshold", type=float, default=1e-3, help="margin counted as failing")
     c.add_argument("--json", help="also write the certificate to this JSON file")
-    c.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key")
+    _add_common(c)
     c.set_defaults(func=_cmd_tf_check)
     return p
 
@@ -277,6 +333,15 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, signal.default_int_handler)
     args = build_parser().parse_args(argv)
     try:
+        for name in args.plugin or []:
+            _load_plugin(name)
+        if getattr(args, "plant", None) and args.plant not in registry.types("plant"):
+            raise ScenarioError(
+                "--plant",
+                None,
+                f"plant {args.plant!r} is not registered.",
+                f"choose one of {', '.join(registry.types('plant'))} (or load its --plugin).",
+            )
         return args.func(args)
     except ScenarioError as exc:
         print(exc.message, file=sys.stderr)

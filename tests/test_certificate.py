@@ -7,23 +7,23 @@ from pathlib import Path
 
 import numpy as np
 
-from snakectl.certificate import certify, h_matrix, margins, margins_along
-from snakectl.error_system import fields
-from snakectl.kinematics import A_eta_inv, C_matrix
-from snakectl.se2 import X
-from snakectl.so3 import expm
-from snakectl.transverse import TFParams, transverse
+from snakectl.control.tf.certificate import certify, h_matrix, margins, margins_along
+from snakectl.control.tf.spec import TFSpec
+from snakectl.control.tf.transverse import transverse
+from snakectl.kinematics.error_system import fields
+from snakectl.kinematics.snake import A_eta_inv, C_matrix
+from snakectl.lie.se2 import X
+from snakectl.lie.so3 import expm
 
 GAMMA = math.pi / 3
-PAPER = TFParams()
+PAPER = TFSpec()
 ROOT = Path(__file__).resolve().parents[1]
-rng = np.random.default_rng(5)
 NOMINAL = np.array([math.sqrt(3), -math.sqrt(3)])
 #: eta_r at t = 13 s of the paper's reference (the largest turn rate of the scenario)
 TURN = np.array([3.0293, -0.4348])
 
 
-def test_h_is_the_fields_at_f_beside_the_tf_derivative():
+def test_h_is_the_fields_at_f_beside_the_tf_derivative(rng):
     for _ in range(10):
         th, Q = rng.uniform(-np.pi, np.pi), expm(rng.normal(size=3))
         eta_r = rng.uniform(-2, 2, 2)
@@ -34,7 +34,7 @@ def test_h_is_the_fields_at_f_beside_the_tf_derivative():
         np.testing.assert_allclose(H[:, 2:], dfY, atol=1e-15)
 
 
-def test_margins_are_the_smallest_singular_value_and_the_condition_2_gap():
+def test_margins_are_the_smallest_singular_value_and_the_condition_2_gap(rng):
     for _ in range(20):
         th, Q = rng.uniform(-np.pi, np.pi), expm(rng.normal(size=3))
         eta_r = rng.uniform(-2, 2, 2)
@@ -44,7 +44,7 @@ def test_margins_are_the_smallest_singular_value_and_the_condition_2_gap():
         assert gap == abs(eta_r[0] + f[3] - eta_r[1] - f[4])
 
 
-def test_rank_of_h_is_two_plus_rank_of_h_g():
+def test_rank_of_h_is_two_plus_rank_of_h_g(rng):
     """(29)-(30): with A(eta_r + f_eta) invertible, rank H = 5 iff rank H_g = 3; the smallest
     singular values of H and H_g vanish together."""
     prm = PAPER.packed()
@@ -62,7 +62,7 @@ def test_rank_of_h_is_two_plus_rank_of_h_g():
     assert len(worst_h & worst_g) >= 10
 
 
-def test_margins_along_a_trajectory_match_pointwise_margins():
+def test_margins_along_a_trajectory_match_pointwise_margins(rng):
     n = 25
     alpha = np.empty((n, 10))
     for k in range(n):

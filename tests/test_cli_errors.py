@@ -21,8 +21,11 @@ from pathlib import Path
 import pytest
 import yaml
 
-from snakectl.errors import ScenarioError
-from snakectl.scenario import load_scenario
+from snakectl.io.errors import ScenarioError
+from snakectl.io.loading import load_scenario
+
+#: Whole runs and subprocesses: minutes (``-m "not slow"`` skips them while working).
+pytestmark = pytest.mark.slow
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper_section5.yaml"

@@ -6,15 +6,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from snakectl.continuous import run_continuous
-from snakectl.controller import ControllerConfig, TFController, initial_alpha
-from snakectl.kinematics import nominal_stance
-from snakectl.loop import run_loop
-from snakectl.metrics import breakpoint_jumps, decay_rate
+from snakectl.analysis.metrics import breakpoint_jumps, decay_rate
+from snakectl.control.tf import TFController, TFControllerSpec
+from snakectl.io.loading import load_scenario
+from snakectl.io.run import simulate_scenario
+from snakectl.kinematics.snake import nominal_stance
 from snakectl.plants import KinematicPlant
-from snakectl.reference import Reference, Segment
-from snakectl.runner import simulate
-from snakectl.scenario import load_scenario
+from snakectl.reference.table import Reference, Segment
+from snakectl.sim import simulate
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_section5.yaml"
 #: A forward motion with a slowly ramped turn: eta_r varies all the time.
@@ -23,26 +22,21 @@ G0 = np.array([0.3, -0.2, 0.15])
 PHI_OFFSET = np.array([0.25, -0.2])
 
 
-def start(cfg, ref):
-    phi0 = nominal_stance(cfg.gamma) + PHI_OFFSET
-    r0 = ref.sample(np.array([0.0]))
-    alpha0, _ = initial_alpha(G0, phi0, r0.g_r[0], r0.eta_r[0], cfg)
-    return phi0, alpha0
+def run(cfg, mode, dt, T):
+    """The TF law from G0 and a shape off the nominal one, alpha(0) = argmin ||z(0)||."""
+    ref = Reference(TURNING, cfg.gamma, 0.01)
+    plant = KinematicPlant(cfg.gamma)
+    plant.reset(G0, nominal_stance(cfg.gamma) + PHI_OFFSET)
+    result, _ = simulate(plant, TFController(cfg), ref, dt, round(T / dt) + 1, mode=mode)
+    return result
 
 
 def continuous_run(cfg, dt=1e-3, T=12.0):
-    ref = Reference(TURNING, cfg.gamma, 0.01)
-    phi0, alpha0 = start(cfg, ref)
-    return run_continuous(ref, cfg, G0, phi0, alpha0, dt, round(T / dt) + 1)
+    return run(cfg, "continuous", dt, T)
 
 
 def zoh_run(cfg, dt, T=12.0):
-    ref = Reference(TURNING, cfg.gamma, 0.01)
-    phi0, alpha0 = start(cfg, ref)
-    plant = KinematicPlant(cfg.gamma)
-    plant.reset(G0, phi0)
-    samples = ref.sample(np.arange(round(T / dt) + 1) * dt)
-    return run_loop(plant, TFController(cfg, alpha0), samples, dt)
+    return run(cfg, "zoh", dt, T)
 
 
 def window(run, t0, t1, values):
@@ -52,7 +46,7 @@ def window(run, t0, t1, values):
 
 @pytest.mark.parametrize(("k_g", "k_eta"), [(1.0, 3.0), (2.0, 5.0), (0.5, 1.5)])
 def test_z_eta_decays_at_rate_k_eta(k_g, k_eta):
-    run = continuous_run(ControllerConfig(variant="full", k_g=k_g, k_eta=k_eta))
+    run = continuous_run(TFControllerSpec(variant="full", k_g=k_g, k_eta=k_eta))
     assert run.completed
     z_eta = np.linalg.norm(run.z[:, 3:], axis=1)
     t_end = math.log(z_eta[0] / 1e-9) / k_eta  # stay above the numerical floor
@@ -63,7 +57,7 @@ def test_z_eta_decays_at_rate_k_eta(k_g, k_eta):
 @pytest.mark.parametrize(("k_g", "k_eta"), [(1.0, 3.0), (2.0, 5.0), (0.5, 1.5)])
 def test_z_decays_at_rate_k_g_with_full_compensation(k_g, k_eta):
     """Once z_eta (rate k_eta > k_g) has died out, ||z|| decays at k_g, while eta_r varies."""
-    run = continuous_run(ControllerConfig(variant="full", k_g=k_g, k_eta=k_eta))
+    run = continuous_run(TFControllerSpec(variant="full", k_g=k_g, k_eta=k_eta))
     zn = run.z_norm
     t0 = 8.0 / (k_eta - k_g)  # the z_eta transient is e^-8 of its start
     t1 = min(12.0, t0 + math.log(zn[int(t0 * 1000)] / 1e-9) / k_g)
@@ -74,7 +68,7 @@ def test_z_decays_at_rate_k_g_with_full_compensation(k_g, k_eta):
 
 def test_section5_law_does_not_converge_while_eta_r_varies():
     """Without pre-compensation, ||z|| is bounded away from zero when eta_r_dot != 0."""
-    run = continuous_run(ControllerConfig(variant="section5"))
+    run = continuous_run(TFControllerSpec(variant="section5"))
     assert run.completed
     _, zn = window(run, 4.0, 12.0, run.z_norm)
     assert zn.min() > 1e-2
@@ -82,7 +76,7 @@ def test_section5_law_does_not_converge_while_eta_r_varies():
 
 
 def test_zero_order_hold_converges_to_the_continuous_loop_at_first_order():
-    cfg = ControllerConfig(variant="full")
+    cfg = TFControllerSpec(variant="full")
     ref_run = continuous_run(cfg, dt=1e-3, T=3.0)
     errs = []
     for dt in (1e-3, 5e-4, 2.5e-4):
@@ -98,7 +92,7 @@ def test_zero_order_hold_converges_to_the_continuous_loop_at_first_order():
 def paper_run():
     scen = load_scenario(PAPER)
     assert scen.spec.controller.variant == "section5"
-    result, _ = simulate(scen)
+    result, _, _, _ = simulate_scenario(scen)
     return scen, result
 
 

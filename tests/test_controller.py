@@ -4,26 +4,19 @@ import math
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 from scipy.linalg import expm as scipy_expm
 
-from snakectl import se2
-from snakectl.controller import (
-    OUT_SIZE,
-    OUT_SLICES,
-    ControllerConfig,
-    TFController,
-    advance_alpha,
-    control_law,
-    initial_alpha,
-)
-from snakectl.kinematics import A_eta, C_matrix, phi_to_eta
-from snakectl.so3 import expm, skew
-from snakectl.transverse import TFParams, transverse
-
-rng = np.random.default_rng(3)
+from snakectl.control.base import Observation
+from snakectl.control.tf import TFController, TFControllerSpec
+from snakectl.control.tf.law import OUT_SIZE, SIGNALS, advance_alpha, control_law, initial_alpha
+from snakectl.control.tf.transverse import transverse
+from snakectl.kinematics.snake import A_eta, C_matrix, phi_to_eta
+from snakectl.lie import se2
+from snakectl.lie.so3 import expm, skew
 
 
-def random_case():
+def random_case(rng):
     g = rng.uniform(-0.5, 0.5, 3)
     g_r = rng.uniform(-0.5, 0.5, 3)
     v_r = rng.uniform(-0.6, 0.6, 3)
@@ -40,7 +33,7 @@ def z_rate(cfg, g, phi, g_r, v_r, eta_r, eta_r_dot, th3, Q, h=1e-6):
     cp = cfg.packed()
     out = np.zeros(OUT_SIZE)
     control_law(g, phi, g_r, v_r, eta_r, eta_r_dot, th3, Q, cp, out)
-    v, om = out[0:2], out[2:6]
+    v, om = out[SIGNALS.slice("v")], out[SIGNALS.slice("omega")]
 
     def z_at(s):
         gg = g + s * (se2.X(g) @ C_matrix(cfg.gamma) @ v)
@@ -52,7 +45,7 @@ def z_rate(cfg, g, phi, g_r, v_r, eta_r, eta_r_dot, th3, Q, h=1e-6):
         advance_alpha(a, om, s)
         o = np.zeros(OUT_SIZE)
         control_law(gg, pp, gr, v_r, er, eta_r_dot, a[0], a[1:].reshape(3, 3).copy(), cp, o)
-        return o[OUT_SLICES["z"]]
+        return o[SIGNALS.slice("z")]
 
     return out, (z_at(h) - z_at(-h)) / (2 * h)
 
@@ -63,73 +56,73 @@ def shape_on_tf(cfg, eta_r, th3, Q, offset=(0.0, 0.0)):
 
 
 @pytest.mark.parametrize("trial", range(6))
-def test_full_law_gives_z_dot_equal_minus_k_z(trial):
+def test_full_law_gives_z_dot_equal_minus_k_z(rng, trial):
     """Theorem 1 with full pre-compensation: on z_eta = 0, z_g_dot = -k_g z_g exactly (27)."""
-    cfg = ControllerConfig(variant="full", k_g=1.3, k_eta=2.5)
-    g, g_r, v_r, eta_r, eta_r_dot, th3, Q = random_case()
+    cfg = TFControllerSpec(variant="full", k_g=1.3, k_eta=2.5)
+    g, g_r, v_r, eta_r, eta_r_dot, th3, Q = random_case(rng)
     phi = shape_on_tf(cfg, eta_r, th3, Q)
     out, zd = z_rate(cfg, g, phi, g_r, v_r, eta_r, eta_r_dot, th3, Q)
-    z = out[OUT_SLICES["z"]]
+    z = out[SIGNALS.slice("z")]
     np.testing.assert_allclose(z[3:], 0.0, atol=1e-12)
     np.testing.assert_allclose(zd[:3], -cfg.k_g * z[:3], atol=1e-7)
     np.testing.assert_allclose(zd[3:], 0.0, atol=1e-7)
 
 
 @pytest.mark.parametrize("trial", range(6))
-def test_full_law_gives_z_eta_dot_equal_minus_k_eta_z_eta_off_the_tf(trial):
+def test_full_law_gives_z_eta_dot_equal_minus_k_eta_z_eta_off_the_tf(rng, trial):
     """(26): z_eta_dot = -k_eta z_eta whatever z_eta; z_g then has the extra B_v R(z_eta) term."""
-    cfg = ControllerConfig(variant="full", k_eta=2.5)
-    g, g_r, v_r, eta_r, eta_r_dot, th3, Q = random_case()
+    cfg = TFControllerSpec(variant="full", k_eta=2.5)
+    g, g_r, v_r, eta_r, eta_r_dot, th3, Q = random_case(rng)
     phi = shape_on_tf(cfg, eta_r, th3, Q, offset=rng.uniform(-0.2, 0.2, 2))
     out, zd = z_rate(cfg, g, phi, g_r, v_r, eta_r, eta_r_dot, th3, Q)
-    z = out[OUT_SLICES["z"]]
+    z = out[SIGNALS.slice("z")]
     assert np.linalg.norm(z[3:]) > 1e-2
     np.testing.assert_allclose(zd[3:], -cfg.k_eta * z[3:], atol=1e-7)
     assert np.linalg.norm(zd[:3] + cfg.k_g * z[:3]) > 1e-4  # R(z_eta) is really there
 
 
-def test_section5_law_leaves_exactly_the_eta_r_dot_terms():
+def test_section5_law_leaves_exactly_the_eta_r_dot_terms(rng):
     """Without pre-compensation, z_eta_dot = -k_eta z_eta - (I + d_eta_r f_eta) eta_r_dot."""
-    cfg = ControllerConfig(variant="section5")
+    cfg = TFControllerSpec(variant="section5")
     for _ in range(5):
-        g, g_r, v_r, eta_r, eta_r_dot, th3, Q = random_case()
+        g, g_r, v_r, eta_r, eta_r_dot, th3, Q = random_case(rng)
         phi = shape_on_tf(cfg, eta_r, th3, Q, offset=(0.05, -0.03))
         out, zd = z_rate(cfg, g, phi, g_r, v_r, eta_r, eta_r_dot, th3, Q)
-        z = out[OUT_SLICES["z"]]
+        z = out[SIGNALS.slice("z")]
         dfe = transverse(th3, Q, eta_r, cfg.gamma, cfg.tf.packed())[2]
         want = -cfg.k_eta * z[3:] - (eta_r_dot + dfe[3:] @ eta_r_dot)
         np.testing.assert_allclose(zd[3:], want, atol=1e-7)
 
 
-def test_variants_agree_when_eta_r_is_constant():
-    g, g_r, v_r, eta_r, _, th3, Q = random_case()
-    phi = shape_on_tf(ControllerConfig(), eta_r, th3, Q, offset=(0.1, 0.1))
+def test_variants_agree_when_eta_r_is_constant(rng):
+    g, g_r, v_r, eta_r, _, th3, Q = random_case(rng)
+    phi = shape_on_tf(TFControllerSpec(), eta_r, th3, Q, offset=(0.1, 0.1))
     outs = []
     for variant in ("section5", "full"):
         o = np.zeros(OUT_SIZE)
         control_law(
-            g, phi, g_r, v_r, eta_r, np.zeros(2), th3, Q, ControllerConfig(variant=variant).packed(), o
+            g, phi, g_r, v_r, eta_r, np.zeros(2), th3, Q, TFControllerSpec(variant=variant).packed(), o
         )
         outs.append(o)
     np.testing.assert_allclose(outs[0], outs[1], atol=1e-13)
 
 
-def test_phi_dot_command_is_A_phi_v():
-    g, g_r, v_r, eta_r, eta_r_dot, th3, Q = random_case()
-    phi = shape_on_tf(ControllerConfig(), eta_r, th3, Q, offset=(0.1, -0.1))
+def test_phi_dot_command_is_A_phi_v(rng):
+    g, g_r, v_r, eta_r, eta_r_dot, th3, Q = random_case(rng)
+    phi = shape_on_tf(TFControllerSpec(), eta_r, th3, Q, offset=(0.1, -0.1))
     o = np.zeros(OUT_SIZE)
-    control_law(g, phi, g_r, v_r, eta_r, eta_r_dot, th3, Q, ControllerConfig().packed(), o)
-    v = o[OUT_SLICES["v"]]
+    control_law(g, phi, g_r, v_r, eta_r, eta_r_dot, th3, Q, TFControllerSpec().packed(), o)
+    v = o[SIGNALS.slice("v")]
     want = np.array(
         [
             math.sin(phi[0]) * v[0] - (1 + math.cos(phi[0])) * v[1],
             -math.sin(phi[1]) * v[0] + (1 + math.cos(phi[1])) * v[1],
         ]
     )
-    np.testing.assert_allclose(o[OUT_SLICES["phi_dot_cmd"]], want, atol=1e-12)
+    np.testing.assert_allclose(o[SIGNALS.slice("phi_dot_cmd")], want, atol=1e-12)
 
 
-def test_advance_alpha_is_the_exact_flow_and_stays_on_s1_x_so3():
+def test_advance_alpha_is_the_exact_flow_and_stays_on_s1_x_so3(rng):
     a = np.concatenate([[3.0], expm(np.array([0.4, 0.1, -2.0])).ravel()])
     om = np.array([2.0, 0.3, -0.7, 1.1])
     b = a.copy()
@@ -146,8 +139,8 @@ def test_advance_alpha_is_the_exact_flow_and_stays_on_s1_x_so3():
     assert -np.pi < b[0] <= np.pi
 
 
-def test_initial_alpha_is_deterministic_and_a_local_minimum():
-    cfg = ControllerConfig()
+def test_initial_alpha_is_deterministic_and_a_local_minimum(rng):
+    cfg = TFControllerSpec()
     g0, g_r0, eta_r0 = np.array([0.2, -0.1, 0.05]), np.zeros(3), np.array([1.7320508, -1.7320508])
     phi0 = np.array([2.0, -2.2])
     a1, z1 = initial_alpha(g0, phi0, g_r0, eta_r0, cfg)
@@ -156,9 +149,11 @@ def test_initial_alpha_is_deterministic_and_a_local_minimum():
     assert z1 == z2
 
     def znorm(a):
-        ctl = TFController(cfg, a)
-        out = ctl.update(g0, phi0, g_r0, np.zeros(3), eta_r0, np.zeros(2), 0.0)
-        return np.linalg.norm(out[OUT_SLICES["z"]])
+        ctl = TFController(cfg)
+        ctl.set_alpha(a)
+        obs = Observation(0.0, g0, phi0, np.zeros(2), g_r0, np.zeros(3), eta_r0, np.zeros(2))
+        out = ctl.command(obs, 0.0)
+        return np.linalg.norm(out[SIGNALS.slice("z")])
 
     assert znorm(a1) == pytest.approx(z1, rel=1e-12)
     for _ in range(30):  # no nearby alpha is better
@@ -175,10 +170,10 @@ def test_initial_alpha_is_deterministic_and_a_local_minimum():
         {"k_g": 0.0},
         {"k_eta": -1.0},
         {"variant": "other"},
-        {"tf": TFParams(eps=0.0)},
-        {"tf": TFParams(d2=float("nan"))},
+        {"tf": {"eps": 0.0}},
+        {"tf": {"d2": float("nan")}},
     ],
 )
 def test_config_validation(bad):
-    with pytest.raises(ValueError):
-        ControllerConfig(**bad).validate()
+    with pytest.raises(ValidationError):
+        TFControllerSpec(**bad)

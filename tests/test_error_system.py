@@ -6,12 +6,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from snakectl import se2
-from snakectl.error_system import fields, flow, flow_jacobians, p_g
-from snakectl.kinematics import A_eta, C_matrix
+from snakectl.kinematics.error_system import fields, flow, flow_jacobians, p_g
+from snakectl.kinematics.snake import A_eta, C_matrix
+from snakectl.lie import se2
 
 GAMMA = math.pi / 3
-rng = np.random.default_rng(7)
 
 
 def jac_fd(fun, x, h=1e-6):
@@ -34,7 +33,7 @@ def Zi(i, eta_r):
 
 
 @pytest.mark.parametrize("trial", range(10))
-def test_brackets_match_the_closed_forms(trial):
+def test_brackets_match_the_closed_forms(rng, trial):
     xi = rng.uniform(-2, 2, 5)
     eta_r = rng.uniform(-3, 3, 2)
     Z = fields(xi, eta_r, GAMMA)
@@ -43,7 +42,7 @@ def test_brackets_match_the_closed_forms(trial):
     np.testing.assert_allclose(bracket(Zi(1, eta_r), Zi(2, eta_r), xi), Z[:, 4], atol=1e-8)
 
 
-def test_fields_one_and_two_are_the_error_system():
+def test_fields_one_and_two_are_the_error_system(rng):
     """Z1 v1 + Z2 v2 is the rate of (g~, eta~) under (17) with eta_r frozen."""
     for _ in range(10):
         xi = rng.uniform(-2, 2, 5)
@@ -62,7 +61,7 @@ def test_brackets_span_at_zero_iff_eta_r_differ(eta_r):
     assert rank == (5 if eta_r[0] != eta_r[1] else 4)
 
 
-def test_proposition_1_with_the_bracket_convention():
+def test_proposition_1_with_the_bracket_convention(rng):
     """xi_r_dot = c1 Z1 + c2 Z2 + c3 [Z1, Z2] with c3 = -v_r1 sin gamma*, for eta_r of (36)."""
     for _ in range(10):
         v1, w = rng.uniform(0.2, 2.0), rng.uniform(-1, 1)
@@ -77,7 +76,7 @@ def test_proposition_1_with_the_bracket_convention():
         np.testing.assert_allclose(Zb[:, :3] @ c, rate, atol=1e-12)
 
 
-def test_p_g_is_the_rate_of_the_pose_error_under_reference_motion():
+def test_p_g_is_the_rate_of_the_pose_error_under_reference_motion(rng):
     for _ in range(10):
         g = rng.uniform(-2, 2, 3)
         g_r = rng.uniform(-2, 2, 3)
@@ -101,7 +100,7 @@ def _flow_ode(a, xi0, eta_r):
 
 
 @pytest.mark.parametrize("trial", range(12))
-def test_closed_form_flow_matches_numerical_ode(trial):
+def test_closed_form_flow_matches_numerical_ode(rng, trial):
     a = rng.uniform(-1.5, 1.5, 5)
     if trial % 3 == 1:
         a[0] *= 1e-3  # below the series threshold of E(a1)
@@ -112,14 +111,14 @@ def test_closed_form_flow_matches_numerical_ode(trial):
     np.testing.assert_allclose(flow(a, xi0, eta_r, GAMMA), _flow_ode(a, xi0, eta_r), atol=1e-9, rtol=0)
 
 
-def test_flow_with_zero_coefficients_is_identity_and_exact_at_zero():
+def test_flow_with_zero_coefficients_is_identity_and_exact_at_zero(rng):
     xi0 = rng.uniform(-1, 1, 5)
     eta_r = rng.uniform(-2, 2, 2)
     np.testing.assert_array_equal(flow(np.zeros(5), xi0, eta_r, GAMMA), xi0)
 
 
 @pytest.mark.parametrize("trial", range(8))
-def test_flow_jacobians_match_finite_differences(trial):
+def test_flow_jacobians_match_finite_differences(rng, trial):
     a = rng.uniform(-1.5, 1.5, 5)
     if trial % 4 == 1:
         a[0] = 0.03  # series branch
@@ -133,7 +132,7 @@ def test_flow_jacobians_match_finite_differences(trial):
     np.testing.assert_allclose(d_eta, jac_fd(lambda e: flow(a, xi0, e, GAMMA), eta_r), atol=1e-8)
 
 
-def test_series_and_closed_form_branches_join_smoothly():
+def test_series_and_closed_form_branches_join_smoothly(rng):
     """The scalar functions switch formula at |u| = 0.05; the flow must not notice."""
     xi0 = rng.uniform(-1, 1, 5)
     eta_r = np.array([1.0, -0.5])

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from snakectl.kinematics import C_matrix, body_velocity, det_A_phi
+from snakectl.kinematics.snake import C_matrix, body_velocity, det_A_phi
+from snakectl.lie.se2 import X
 from snakectl.plants import STATE_SIZE, KinematicPlant, PlantError
-from snakectl.se2 import X
 
 GAMMA = math.pi / 3
 DET_MARGIN = 0.3  # keep test paths this far (in |det A_phi|) from the singular shapes
@@ -58,8 +58,7 @@ def _observe(plant):
 
 
 @pytest.mark.parametrize(("dt", "tol"), [(1e-3, 1e-10), (0.05, 1e-8)])
-def test_single_hold_matches_solve_ivp(dt, tol):
-    rng = np.random.default_rng(int(dt * 1e6))
+def test_single_hold_matches_solve_ivp(rng, dt, tol):
     worst = moved = 0.0
     for g0, phi0, u in _hold_cases(rng, dt, 20):
         plant = KinematicPlant(GAMMA)

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from snakectl.kinematics import (
+from snakectl.kinematics.snake import (
     A_eta,
     A_eta_inv,
     A_phi,
@@ -21,16 +21,11 @@ from snakectl.kinematics import (
     phi_to_eta,
     segment_poses,
 )
-from snakectl.se2 import X
+from snakectl.lie.se2 import X
 
 GAMMA = math.pi / 3
 N_SAMPLES = 50
 FD_H = 1e-6
-
-
-@pytest.fixture
-def rng():
-    return np.random.default_rng(271828)
 
 
 def _phis(rng, n=N_SAMPLES, margin=0.1):

@@ -1,7 +1,7 @@
 """The MuJoCo model (models/*.xml, snakectl/model.py), in the manner of MuJoCo Menagerie's model tests.
 
 Compilation without warnings, names, collision filtering, stability under random commands, rest
-on the floor, the sign conventions shared with snakectl.kinematics, and editing via ModelConfig.
+on the floor, the sign conventions shared with snakectl.kinematics, and editing via the plant spec.
 """
 
 from __future__ import annotations
@@ -13,8 +13,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from snakectl import model as sm
-from snakectl.kinematics import nominal_stance, segment_poses
+from snakectl.kinematics.snake import nominal_stance, segment_poses
+from snakectl.plants.mujoco import model as sm
+from snakectl.plants.mujoco.spec import MujocoPlantSpec
 
 GRAVITY = 9.81
 
@@ -190,14 +191,13 @@ def test_home_keyframe_is_the_nominal_stance(built):
 
 
 @pytest.mark.parametrize(
-    "cfg", [sm.ModelConfig(), sm.ModelConfig(timestep=0.002, kv=80.0)], ids=["default", "dt2ms"]
+    "cfg", [MujocoPlantSpec(), MujocoPlantSpec(timestep=0.002, kv=80.0)], ids=["default", "dt2ms"]
 )
-def test_random_controls_raise_no_warning(cfg):
+def test_random_controls_raise_no_warning(rng, cfg):
     model = sm.build_model(cfg)
     index = sm.snake_index(model)
     data = mujoco.MjData(model)
     sm.settle_pose(model, data, index, (0.0, 0.0, 0.0), nominal_stance(index.gamma))
-    rng = np.random.default_rng(20240603)
     lo, hi = model.actuator_ctrlrange[index.phi_actuator].T
     every = round(0.1 / model.opt.timestep)
     with mujoco_warnings() as messages:
@@ -371,15 +371,14 @@ def test_positive_phi1_command_turns_head_counter_clockwise(built):
 
 
 # ---------------------------------------------------------------------------------------------
-# 5. editing through ModelConfig
+# 5. editing through the plant spec
 
 
 def test_config_edits_reach_the_compiled_model():
-    cfg = sm.ModelConfig(
-        track=0.4, wheel_radius=0.12, friction=0.5, timestep=0.002, kv=80.0, gamma=math.pi / 4
-    )
+    cfg = MujocoPlantSpec(track=0.4, wheel_radius=0.12, friction=0.5, timestep=0.002, kv=80.0)
+    gamma = math.pi / 4
     with mujoco_warnings() as messages:
-        model = sm.build_model(cfg)
+        model = sm.build_model(cfg, gamma=gamma)
     assert messages == []
     index = sm.snake_index(model)
     floor = index.floor_geom
@@ -401,7 +400,7 @@ def test_config_edits_reach_the_compiled_model():
 
     data = mujoco.MjData(model)
     g = (0.3, 0.2, 1.0)
-    sm.settle_pose(model, data, index, g, nominal_stance(cfg.gamma))
+    sm.settle_pose(model, data, index, g, nominal_stance(gamma))
     # track: the two wheels of every axle are 0.4 m apart, on the floor
     for k in range(0, 6, 2):
         left, right = data.xpos[index.wheel_body[k]], data.xpos[index.wheel_body[k + 1]]
@@ -415,12 +414,12 @@ def test_config_edits_reach_the_compiled_model():
     np.testing.assert_allclose(data.contact.solref, [[0.004, 1.0]] * 6)
     # r_c orientation and the nominal stance with another gamma
     assert abs(wrap(sm.rc_pose(data, index)[2] - g[2])) < 1e-6
-    poses = segment_poses(g, nominal_stance(cfg.gamma), cfg.gamma)
+    poses = segment_poses(g, nominal_stance(gamma), gamma)
     np.testing.assert_allclose(data.site_xpos[index.axle_site[2]][:2], poses.head_axle, atol=1e-5)
 
 
 def test_config_edits_geometry_and_masses():
-    cfg = sm.ModelConfig(link_length=0.7, segment_mass=3.0, wheel_mass=0.4)
+    cfg = MujocoPlantSpec(link_length=0.7, segment_mass=3.0, wheel_mass=0.4)
     model = sm.build_model(cfg)
     index = sm.snake_index(model)
     assert model.body_subtreemass[index.mid_body] == pytest.approx(3 * 3.0 + 6 * 0.4)
@@ -453,17 +452,15 @@ def test_config_edits_geometry_and_masses():
         {"kv": -1.0},
         {"ctrl_limit": 0.0},
         {"force_limit": float("inf")},
-        {"gamma": 0.0},
-        {"gamma": math.pi / 2},
         {"kv": True},
     ],
 )
 def test_config_rejects_out_of_range(kwargs):
     with pytest.raises(ValueError, match=next(iter(kwargs))):
-        sm.ModelConfig(**kwargs)
+        MujocoPlantSpec(**kwargs)
 
 
 def test_config_solref_default_follows_timestep():
-    assert sm.ModelConfig().solref == (0.002, 1.0)
-    assert sm.ModelConfig(timestep=0.0005).solref == (0.001, 1.0)
-    assert sm.ModelConfig(solref_timeconst=0.01, solref_dampratio=0.7).solref == (0.01, 0.7)
+    assert MujocoPlantSpec().solref == (0.002, 1.0)
+    assert MujocoPlantSpec(timestep=0.0005).solref == (0.001, 1.0)
+    assert MujocoPlantSpec(solref_timeconst=0.01, solref_dampratio=0.7).solref == (0.01, 0.7)

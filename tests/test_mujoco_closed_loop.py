@@ -6,13 +6,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from snakectl.controller import TFController
-from snakectl.loop import run_loop
-from snakectl.metrics import position_error, summary_metrics
+from snakectl.analysis.metrics import position_error, summary_metrics
+from snakectl.analysis.slip import slip_summary
+from snakectl.control.tf import TFController
+from snakectl.io.loading import load_scenario
+from snakectl.io.run import simulate_scenario
 from snakectl.plants import KinematicPlant
-from snakectl.runner import simulate_with_plant
-from snakectl.scenario import load_scenario
-from snakectl.slip import slip_summary
+from snakectl.sim.zoh import run_zoh
+
+#: Whole runs and subprocesses: minutes (``-m "not slow"`` skips them while working).
+pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
 SLOW = ROOT / "scenarios" / "paper_section5_mujoco_slow.yaml"
@@ -21,9 +24,9 @@ SLOW = ROOT / "scenarios" / "paper_section5_mujoco_slow.yaml"
 @pytest.fixture(scope="module")
 def runs():
     scen = load_scenario(SLOW)
-    run, _, plant = simulate_with_plant(scen)
+    run, _, plant, _ = simulate_scenario(scen)
     kscen = load_scenario(SLOW, {"plant": {"type": "kinematic"}})
-    krun, _, _ = simulate_with_plant(kscen)
+    krun, _, _, _ = simulate_scenario(kscen)
     rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows]
     return scen, run, plant, krun, rows
 
@@ -41,8 +44,7 @@ def test_non_slip_holds_at_this_time_scale(runs):
     """The scenario's time scale is the smallest tried at which, with mu = 1, the worst wheel's
     lateral slip RMS stays under 0.5 % of the mid-segment speed and no wheel lifts off."""
     scen, _, plant, _, _ = runs
-    weight = float(np.sum(plant.model.body_mass)) * 9.81
-    s = slip_summary(plant.slip_log(), plant.layout, plant.config.model.wheel_radius, weight / 6, scen.gamma)
+    s = slip_summary(plant.slip_log(), plant.layout, plant.spec.wheel_radius, plant.weight_n / 6, scen.gamma)
     assert s["worst_wheel_lateral_rms_pct"] < 0.5, s["worst_wheel_lateral_rms_pct"]
     assert s["liftoff_fraction_max"] == 0.0, s["liftoff_fraction_max"]
     assert plant.liftoff_fraction().max() == 0.0, plant.liftoff_fraction()  # at every physics step
@@ -56,8 +58,9 @@ def _kinematic_restart(scen, run, t_start, t_end):
     ref = run.ref.take(sl)
     plant = KinematicPlant(scen.gamma)
     plant.reset(run.g[k0], run.phi[k0])
-    ctl = TFController(scen.controller_config(), run.ctrl_field("alpha")[k0])
-    return run_loop(plant, ctl, ref, scen.dt)
+    ctl = TFController(scen.controller_spec())
+    ctl.set_alpha(run.signal("alpha")[k0])
+    return run_zoh(plant, ctl, ref, scen.dt)
 
 
 def test_per_window_position_error_is_within_25_percent_of_the_kinematic_plant(runs):

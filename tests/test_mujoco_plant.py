@@ -7,13 +7,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from snakectl.kinematics import nominal_stance, segment_poses
-from snakectl.model import rc_pose
-from snakectl.plants import STATE_SIZE
-from snakectl.plants.mujoco_plant import MujocoPlant, MujocoPlantConfig
-from snakectl.runner import simulate_with_plant
-from snakectl.scenario import load_scenario
-from snakectl.slip import WHEEL_ORDER, slip_series, slip_summary
+from snakectl.analysis.slip import WHEEL_ORDER, slip_series, slip_summary
+from snakectl.io.loading import load_scenario
+from snakectl.io.run import simulate_scenario
+from snakectl.kinematics.snake import nominal_stance, segment_poses
+from snakectl.plants import STATE_SIZE, MujocoPlant, MujocoPlantSpec
+from snakectl.plants.mujoco.model import rc_pose
 
 ROOT = Path(__file__).resolve().parents[1]
 GAMMA = math.pi / 3
@@ -21,11 +20,10 @@ GAMMA = math.pi / 3
 
 @pytest.fixture(scope="module")
 def plant():
-    return MujocoPlant(MujocoPlantConfig(settle_s=0.5))
+    return MujocoPlant(MujocoPlantSpec(settle_s=0.5))
 
 
-def test_reading_is_the_kinematic_g_and_phi(plant):
-    rng = np.random.default_rng(2)
+def test_reading_is_the_kinematic_g_and_phi(rng, plant):
     for _ in range(4):
         g0 = np.array([rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-3, 3)])
         phi0 = nominal_stance(GAMMA) + rng.uniform(-0.4, 0.4, 2)
@@ -67,7 +65,7 @@ def _log_after_forward(plant, qvel_edit):
 
 
 def test_slip_is_zero_when_rolling_and_equals_an_imposed_side_velocity(plant):
-    r = plant.config.model.wheel_radius
+    r = plant.spec.wheel_radius
     ix = plant.index
 
     def roll_straight(p):
@@ -102,7 +100,7 @@ def test_wheel_loads_at_rest_add_up_to_the_weight(plant):
     plant.reset(np.zeros(3), nominal_stance(GAMMA))
     for _ in range(200):
         plant.step(np.zeros(2), 0.001)
-    s = slip_series(plant.slip_log()[-50:], plant.layout, plant.config.model.wheel_radius)
+    s = slip_series(plant.slip_log()[-50:], plant.layout, plant.spec.wheel_radius)
     weight = float(np.sum(plant.model.body_mass)) * 9.81
     assert np.sum(s["normal"][-1]) == pytest.approx(weight, rel=1e-3)
     assert np.all(s["found"][-1])
@@ -112,10 +110,10 @@ def test_slow_open_loop_undulation_rolls_without_slip():
     """0.4 rad at 0.1 Hz around the nominal stance, mu = 1, 60 s."""
     scen = load_scenario(ROOT / "scenarios" / "undulation_open_loop.yaml")
     assert scen.spec.plant.friction == 1.0 and scen.spec.duration == 60.0
-    run, _, pl = simulate_with_plant(scen)
+    run, _, pl, _ = simulate_scenario(scen)
     assert run.completed, run.stop_message
     weight = float(np.sum(pl.model.body_mass)) * 9.81
-    s = slip_summary(pl.slip_log(), pl.layout, pl.config.model.wheel_radius, weight / 6, GAMMA)
+    s = slip_summary(pl.slip_log(), pl.layout, pl.spec.wheel_radius, weight / 6, GAMMA)
     assert s["speed_rms_m_s"] > 0.05  # it does move
     assert s["worst_wheel_lateral_rms_pct"] < 0.2, s["worst_wheel_lateral_rms_pct"]
     assert s["replay_drift"]["path_length_m"] > 3.0

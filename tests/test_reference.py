@@ -1,4 +1,4 @@
-"""Unit tests for snakectl.reference: the reference table, the frame g_r and eta_r of (36)."""
+"""Unit tests for snakectl.reference.table: the reference table, the frame g_r and eta_r of (36)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from snakectl.reference import Reference, Segment
-from snakectl.se2 import X
+from snakectl.lie.se2 import X
+from snakectl.reference.table import Reference, Segment
 
 GAMMA = math.pi / 3
 BETA = 0.01
@@ -66,11 +66,10 @@ def _integrate_frame(t_eval, g0=(0.0, 0.0, 0.0)):
 
 
 @pytest.mark.parametrize("dt", [1e-3, 1e-2])
-def test_frame_matches_solve_ivp(ref, dt):
+def test_frame_matches_solve_ivp(rng, ref, dt):
     t = np.arange(0.0, 60.0, dt)
     smp = ref.sample(t)
     assert smp.g_r.shape == (t.size, 3)
-    rng = np.random.default_rng(7)
     idx = np.unique(np.concatenate([[0, t.size - 1], rng.choice(t.size, size=300, replace=False)]))
     # also the grid points nearest every breakpoint, on both sides
     for b in BREAKS:
@@ -155,8 +154,7 @@ def test_eta_r_regularised_where_v1_vanishes(ref):
     np.testing.assert_allclose(eta_dot, 0.0, atol=0)
 
 
-def test_eta_r_dot_matches_finite_difference(ref):
-    rng = np.random.default_rng(11)
+def test_eta_r_dot_matches_finite_difference(rng, ref):
     h = 1e-5
     checked = 0
     for s in PAPER_TABLE:
@@ -221,7 +219,14 @@ def test_invalid_beta_rejected(beta):
 
 
 def test_valid_table_accepted():
-    Reference(PAPER_TABLE[:3], gamma=GAMMA, beta=1e-6)
+    """A contiguous part of the table is accepted and gives the reference those rows describe."""
+    ref = Reference(PAPER_TABLE[:3], gamma=GAMMA, beta=1e-6)
+    assert ref.end_time == 21.0
+    np.testing.assert_array_equal(ref.breakpoints, [5.0, 13.0])
+    s = ref.sample(np.array([0.0, 4.0, 9.0, 20.0]))
+    np.testing.assert_array_equal(s.row, [0, 0, 1, 2])
+    np.testing.assert_allclose(s.v_r[2], [0.6, 0.0, 0.05 * 4.0], atol=1e-15)
+    np.testing.assert_array_equal(s.g_r[:2], np.zeros((2, 3)))  # at rest on the first row
 
 
 @pytest.mark.parametrize(

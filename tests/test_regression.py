@@ -1,24 +1,30 @@
-"""Every shipped scenario meets its own expect: bounds; its recording is valid and readable."""
+"""Every shipped scenario meets its own expect: bounds, gives the numbers recorded before the
+package was last restructured, and writes a valid, readable recording."""
 
+import json
 import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import rerun.chunk as rrc
+from conftest import ROOT, SCENARIOS
 
-from snakectl.checks import check_expectations
-from snakectl.runner import run_scenario
-from snakectl.scenario import load_scenario
+from snakectl.analysis.checks import check_expectations
+from snakectl.io.loading import load_scenario
+from snakectl.io.run import run_scenario
 
-ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
 RERUN = str(Path(sys.executable).with_name("rerun"))
 ENV = dict(os.environ, RERUN_ANALYTICS="0")
+#: Per scenario, the summary's numbers (completed, stop, initial state, metrics, margins) as the
+#: commit before the restructuring into layers computed them; refactors must keep them bit for
+#: bit. (Recorded on x86_64 with the pinned kernels; a deliberate change of behaviour records
+#: them again and says why.)
+BASELINE = json.loads((Path(__file__).with_name("data") / "scenario_metrics.json").read_text())
+BASELINE_KEYS = ("completed", "stop_reason", "duration_s", "initial", "metrics", "transversality_along_run")
 
 
 def verify(rrd: Path) -> None:
@@ -26,14 +32,53 @@ def verify(rrd: Path) -> None:
     assert res.returncode == 0, res.stdout + res.stderr
 
 
+def _diff(a, b, path=""):
+    """The first place two JSON values differ, or None."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b)):
+            if k not in a or k not in b:
+                return f"{path}.{k}: only in {'baseline' if k in a else 'run'}"
+            d = _diff(a[k], b[k], f"{path}.{k}")
+            if d:
+                return d
+        return None
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return f"{path}: {len(a)} items, now {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            d = _diff(x, y, f"{path}[{i}]")
+            if d:
+                return d
+        return None
+    return None if a == b else f"{path}: {a!r}, now {b!r}"
+
+
+def test_every_shipped_scenario_has_a_baseline():
+    assert sorted(BASELINE) == sorted(p.stem for p in SCENARIOS)
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
-def test_scenario_meets_its_expectations(path, tmp_path):
+def test_scenario_meets_its_expectations_and_its_baseline(path, tmp_path):
     scen = load_scenario(path, {"outputs.figures": False})
     assert scen.spec.expect, f"{path.name} declares no expect: bounds"
     outcome = run_scenario(scen, tmp_path / "run")
     bad = check_expectations(outcome.summary, scen.spec.expect)
     assert not bad, "\n".join(f"{v.where} {v.message}" for v in bad)
+    now = json.loads(json.dumps({k: outcome.summary[k] for k in BASELINE_KEYS}))
+    diff = _diff(BASELINE[scen.spec.name], now)
+    assert diff is None, f"{path.name} no longer gives its baseline numbers: {diff}"
     verify(tmp_path / "run" / "recording.rrd")
+
+
+def test_the_baseline_comparison_sees_a_change_in_the_last_digit():
+    a = BASELINE["paper_section5"]
+    b = json.loads(json.dumps(a))
+    b["metrics"]["windows"][3]["z_decay_rate"] = float(
+        np.nextafter(a["metrics"]["windows"][3]["z_decay_rate"], 2)
+    )
+    assert _diff(a, a) is None
+    assert "windows[3].z_decay_rate" in _diff(a, b)
 
 
 def _logged(rrd: Path, entity: str):
@@ -62,36 +107,28 @@ def test_recording_reads_back_the_logged_z_norm(tmp_path):
     np.testing.assert_allclose(t_ns.astype("int64") / 1e9, ts["t"], atol=1e-9)
 
 
+@pytest.mark.slow
 def test_sigint_midway_keeps_a_valid_recording_and_says_so(tmp_path):
+    """Ctrl-C once the run reports progress: the folder says where it stopped, with a valid
+    recording. The test waits for the run's own progress line, not for a guessed time."""
     path = ROOT / "scenarios" / "paper_section5.yaml"
     out = tmp_path / "run"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "snakectl.cli",
-            "run",
-            str(path),
-            "--out",
-            str(out),
-            "--set",
-            "time_scale=20",
-            "--set",
-            "outputs.figures=false",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-    )
-    time.sleep(20.0)  # set-up takes up to about 10 s; the 3600 s run then needs about 35 s of loop
+    cmd = [sys.executable, "-m", "snakectl.cli", "run", str(path), "--out", str(out), "--progress", "lines"]
+    cmd += ["--set", "time_scale=20", "--set", "outputs.figures=false"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
+    seen = []
+    for line in proc.stderr:  # "started" once compiled, then a line per tenth of the run
+        seen.append(line)
+        if "% (" in line:
+            break
+    assert proc.poll() is None, "".join(seen)
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
+    stderr = "".join(seen) + stderr
     assert proc.returncode == 1, stdout + stderr
     assert "Traceback" not in stderr
-    import json
-
     s = json.loads((out / "summary.json").read_text())
     assert s["completed"] is False and s["stop_reason"] == "interrupted"
     assert 0.0 < s["duration_s"] < 3600.0
+    assert any("started" in ln for ln in seen), seen
     verify(out / "recording.rrd")

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from snakectl.runner import run_scenario
-from snakectl.scenario import load_scenario
+from snakectl.io.loading import load_scenario
+from snakectl.io.run import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_section5.yaml"

@@ -1,16 +1,15 @@
-"""Scenario files: every shipped scenario loads, and every schema key is documented."""
+"""Scenario files: every shipped scenario loads, the key table is the schema's, overrides work."""
 
 import re
 import typing
-from pathlib import Path
 
 import pytest
+from conftest import ROOT, SCENARIOS
 from pydantic import BaseModel
 
-from snakectl.scenario import ScenarioSpec, load_scenario
-
-ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
+from snakectl.io import schema_doc
+from snakectl.io.loading import load_scenario
+from snakectl.io.schema import scenario_model
 
 
 def _models_in(ann):
@@ -46,11 +45,27 @@ def test_shipped_scenarios_load(path):
     assert scen.spec.name == path.stem
 
 
+def test_the_key_table_is_generated_from_the_schema_and_current():
+    readme = (ROOT / "scenarios" / "README.md").read_text()
+    assert schema_doc.render(readme) == readme, (
+        "scenarios/README.md's key table is stale: run python -m snakectl.io.schema_doc --write"
+    )
+
+
 def test_every_key_is_documented():
     doc = (ROOT / "scenarios" / "README.md").read_text()
     documented = set(re.findall(r"^\| `([^`]+)` \|", doc, flags=re.M))
-    keys = set(leaf_keys(ScenarioSpec))
+    keys = set(leaf_keys(scenario_model()))
+    assert len(keys) > 60
     assert keys - documented == set(), f"undocumented keys: {sorted(keys - documented)}"
+
+
+def test_a_key_without_a_docstring_shows_in_the_table_as_undocumented():
+    """The generator reads the docstrings: a field without one has an empty meaning."""
+    table = schema_doc.key_table()
+    rows = [ln for ln in table.splitlines()[2:] if ln.startswith("| `")]
+    empty = [ln for ln in rows if ln.rstrip().endswith("|  |") or ln.rstrip().endswith(": |")]
+    assert empty == [], empty
 
 
 def test_overrides_apply_and_are_validated(tmp_path):

@@ -1,13 +1,12 @@
-"""Unit tests for snakectl.se2: the group law, its differentials and eqs (1)-(2) of the paper."""
+"""Unit tests for snakectl.lie.se2: the group law, its differentials and eqs (1)-(2) of the paper."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
-import pytest
 
-from snakectl.se2 import X, compose, dL, dR, inverse, rotation, wrap_angle
+from snakectl.lie.se2 import X, compose, dL, dR, inverse, rotation, wrap_angle
 
 N_SAMPLES = 50
 E = np.zeros(3)
@@ -22,11 +21,6 @@ def _elements(rng, n=N_SAMPLES):
     k = n // 5
     g[:k, 2] = rng.uniform(math.pi, 4.0 * math.pi, size=k) * rng.choice([-1.0, 1.0], size=k)
     return g
-
-
-@pytest.fixture
-def rng():
-    return np.random.default_rng(20240501)
 
 
 def _close_mod_2pi(a, b, atol):

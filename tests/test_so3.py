@@ -1,18 +1,12 @@
-"""Unit tests for snakectl.so3: Rodrigues' exponential, re-orthonormalisation and the SO(3) sample."""
+"""Unit tests for snakectl.lie.so3: Rodrigues' exponential, re-orthonormalisation and the SO(3) sample."""
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 import scipy.linalg
 from scipy.spatial.transform import Rotation
 
-from snakectl.so3 import expm, quaternion_to_matrix, reorthonormalize, skew, super_fibonacci
-
-
-@pytest.fixture
-def rng():
-    return np.random.default_rng(31415)
+from snakectl.lie.so3 import expm, quaternion_to_matrix, reorthonormalize, skew, super_fibonacci
 
 
 def _rotation_vectors(rng):

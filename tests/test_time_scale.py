@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from snakectl.runner import simulate
-from snakectl.scenario import load_scenario
+from snakectl.io.loading import load_scenario
+from snakectl.io.run import simulate_scenario
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_section5.yaml"
 
@@ -15,8 +15,8 @@ def test_scaled_scenario_has_scaled_reference_and_gains():
     a = load_scenario(PAPER, {"time_scale": 1.0})
     b = load_scenario(PAPER, {"time_scale": 4.0})
     assert b.duration == 4 * a.duration
-    assert b.controller_config().k_g == a.controller_config().k_g / 4
-    assert b.controller_config().k_eta == a.controller_config().k_eta / 4
+    assert b.controller_spec().k_g == a.controller_spec().k_g / 4
+    assert b.controller_spec().k_eta == a.controller_spec().k_eta / 4
     ra, rb = a.reference(), b.reference()
     assert rb.beta == ra.beta / 16
     t = np.linspace(0.0, a.duration, 601)
@@ -35,7 +35,7 @@ def test_closed_loop_traces_the_same_path_at_s_1_and_s_4(mode):
         scen = load_scenario(
             PAPER, {"time_scale": s, "control_rate_hz": 1000.0 / s, "control_mode": mode, "duration": 30.0}
         )
-        run, _ = simulate(scen)
+        run, _, _, _ = simulate_scenario(scen)
         assert run.completed
         runs.append(run)
     a, b = runs

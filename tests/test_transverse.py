@@ -6,17 +6,17 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from snakectl.error_system import fields
-from snakectl.so3 import expm
-from snakectl.transverse import TFParams, nu, tau, transverse
+from snakectl.control.tf.spec import TFSpec
+from snakectl.control.tf.transverse import nu, tau, transverse
+from snakectl.kinematics.error_system import fields
+from snakectl.lie.so3 import expm
 
 GAMMA = math.pi / 3
-PAPER = TFParams()
-SHAPED = TFParams(eps=0.6, eps31=0.5, eps32=0.7, eps54=0.3, d2=1.5, d3=0.8)
-rng = np.random.default_rng(11)
+PAPER = TFSpec()
+SHAPED = TFSpec(eps=0.6, eps31=0.5, eps32=0.7, eps54=0.3, d2=1.5, d3=0.8)
 
 
-def random_alpha():
+def random_alpha(rng):
     return rng.uniform(-np.pi, np.pi), expm(rng.normal(size=3) * 1.5)
 
 
@@ -50,7 +50,7 @@ def test_tau_and_nu_are_the_printed_formulas():
 
 def test_unshaped_parameters_give_equation_33():
     e3 = 0.5
-    p = TFParams(eps=0.8, eps31=e3, eps32=e3, eps54=e3, d2=1.0, d3=1.0)
+    p = TFSpec(eps=0.8, eps31=e3, eps32=e3, eps54=e3, d2=1.0, d3=1.0)
     th = -1.3
     d = np.array([0.8, 0.8, 0.64, 0.512, 0.512])
     want = d * np.array(
@@ -60,10 +60,10 @@ def test_unshaped_parameters_give_equation_33():
 
 
 @pytest.mark.parametrize("params", [PAPER, SHAPED])
-def test_f_is_the_composition_of_the_two_flows(params):
+def test_f_is_the_composition_of_the_two_flows(rng, params):
     """f = exp(Z tau, exp(Z nu, 0)) against an adaptive ODE solution of both flows."""
     for _ in range(5):
-        th, Q = random_alpha()
+        th, Q = random_alpha(rng)
         eta_r = rng.uniform(-2.5, 2.5, 2)
         f = transverse(th, Q, eta_r, GAMMA, params.packed())[0]
         mid = flow_ode(nu(Q, params.packed())[0], np.zeros(5), eta_r)
@@ -72,11 +72,11 @@ def test_f_is_the_composition_of_the_two_flows(params):
 
 
 @pytest.mark.parametrize("params", [PAPER, SHAPED])
-def test_d_alpha_f_Y_matches_finite_differences(params):
+def test_d_alpha_f_Y_matches_finite_differences(rng, params):
     prm = params.packed()
     h = 1e-6
     for _ in range(8):
-        th, Q = random_alpha()
+        th, Q = random_alpha(rng)
         eta_r = rng.uniform(-2.5, 2.5, 2)
         _, dfY, _ = transverse(th, Q, eta_r, GAMMA, prm)
         fd = np.empty((5, 4))
@@ -94,11 +94,11 @@ def test_d_alpha_f_Y_matches_finite_differences(params):
 
 
 @pytest.mark.parametrize("params", [PAPER, SHAPED])
-def test_d_eta_r_f_matches_finite_differences_and_spares_se2(params):
+def test_d_eta_r_f_matches_finite_differences_and_spares_se2(rng, params):
     prm = params.packed()
     h = 1e-6
     for _ in range(8):
-        th, Q = random_alpha()
+        th, Q = random_alpha(rng)
         eta_r = rng.uniform(-2.5, 2.5, 2)
         _, _, dfe = transverse(th, Q, eta_r, GAMMA, prm)
         fd = np.empty((5, 2))
@@ -112,13 +112,13 @@ def test_d_eta_r_f_matches_finite_differences_and_spares_se2(params):
         assert np.all(dfe[:3] == 0.0)  # f_g does not depend on eta_r
 
 
-def test_f_shrinks_with_eps():
+def test_f_shrinks_with_eps(rng):
     """max |f| over alpha is O(eps): the practical-stabilisation set shrinks to the origin."""
     eta_r = np.array([1.7, -1.7])
-    alphas = [random_alpha() for _ in range(200)]
+    alphas = [random_alpha(rng) for _ in range(200)]
     sizes = []
     for eps in (0.4, 0.2, 0.1, 0.05):
-        prm = TFParams(eps=eps).packed()
+        prm = TFSpec(eps=eps).packed()
         sizes.append(max(np.abs(transverse(th, Q, eta_r, GAMMA, prm)[0]).max() for th, Q in alphas))
     ratios = np.array(sizes[:-1]) / np.array(sizes[1:])
     assert np.all(ratios > 1.8) and np.all(ratios < 2.2), ratios
@@ -128,11 +128,11 @@ def test_small_eps_function_is_transverse():
     """Theorem 2, item 1: for small eps, f is transverse. The bracket directions are scaled by
     up to eps^3 (Delta_eps), so the margin of H scales as eps^3: sigma_min / eps^3 must stay
     bounded away from zero as eps -> 0, on a dense sample of alpha."""
-    from snakectl.certificate import certify
+    from snakectl.control.tf.certificate import certify
 
     scaled = []
     for eps in (0.2, 0.1, 0.05):
-        p = TFParams(eps=eps, eps31=0.5, eps32=0.5, eps54=0.5, d2=1.0, d3=1.0)
+        p = TFSpec(eps=eps, eps31=0.5, eps32=0.5, eps54=0.5, d2=1.0, d3=1.0)
         cert = certify(p, GAMMA, [[math.sqrt(3), -math.sqrt(3)]], n_theta=16, n_rot=256)
         assert cert.gap_min > 1.0
         scaled.append(cert.sigma_min / eps**3)

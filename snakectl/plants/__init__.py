@@ -1,6 +1,18 @@
-"""Plants: what the controller drives, behind one interface (:class:`snakectl.plants.base.Plant`)."""
+"""Plants: what the controller drives, behind one interface (:class:`~snakectl.plants.base.Plant`):
+the exact kinematic model (:mod:`~snakectl.plants.kinematic`) and MuJoCo contact physics
+(:mod:`~snakectl.plants.mujoco`). Importing this package registers both."""
 
 from snakectl.plants.base import STATE_FIELDS, STATE_SIZE, Plant, PlantError
-from snakectl.plants.kinematic import KinematicPlant
+from snakectl.plants.kinematic import KinematicPlant, KinematicPlantSpec
+from snakectl.plants.mujoco import MujocoPlant, MujocoPlantSpec  # registered after the kinematic plant
 
-__all__ = ["STATE_FIELDS", "STATE_SIZE", "KinematicPlant", "Plant", "PlantError"]
+__all__ = [
+    "STATE_FIELDS",
+    "STATE_SIZE",
+    "KinematicPlant",
+    "KinematicPlantSpec",
+    "MujocoPlant",
+    "MujocoPlantSpec",
+    "Plant",
+    "PlantError",
+]

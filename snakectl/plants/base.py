@@ -4,21 +4,62 @@ A plant holds the snake's physical state. The loop asks it for a measurement, co
 joint-rate command, and asks the plant to hold that command for one control period. The
 measurement is a flat vector (layout :data:`STATE_FIELDS`) so that a loop at kilohertz rates
 does not allocate per step; the plant never knows which controller drives it.
+
+A plant may also offer ``run_compiled`` (the MuJoCo plant does): the zero-order-hold loop for
+a controller's compiled form (:class:`snakectl.control.base.CompiledController`) run inside
+one kernel, for speed; it gives the numbers of the Python loop.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
+from snakectl.control.base import Signals
+from snakectl.core.stop import StopReason
+
 #: Layout of a plant measurement.
-STATE_FIELDS = (
-    ("g", 3),  # pose of R_c: x m, y m, theta rad (theta continuous, not wrapped)
-    ("phi", 2),  # joint angles, rad
-    ("phi_dot", 2),  # joint rates, rad/s
+STATE = Signals(
+    (
+        ("g", 3, "m, m, rad"),  # pose of R_c; theta continuous, not wrapped
+        ("phi", 2, "rad"),  # joint angles
+        ("phi_dot", 2, "rad/s"),  # joint rates
+    )
 )
-STATE_SIZE = sum(n for _, n in STATE_FIELDS)
+#: The same layout as (name, size) pairs.
+STATE_FIELDS = tuple((name, n) for name, n, _ in STATE.fields)
+#: Width of a measurement.
+STATE_SIZE = STATE.size
+# Offsets of the blocks, as compile-time constants for the kernels.
+M_G = STATE.slice("g").start
+M_PHI = STATE.slice("phi").start
+M_PHI_DOT = STATE.slice("phi_dot").start
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """The snake's dimensions, for drawing it (figures, recordings), m.
+
+    Attributes
+    ----------
+    link_length : float
+        Axle-to-joint distance L (the mid-segment is 2 L between its joints).
+    wheel_radius : float
+        Also the axle height above the floor.
+    wheel_width : float
+    track : float
+        Distance between the two wheels of an axle.
+    link_radius : float
+        Radius of a segment drawn as a capsule.
+    """
+
+    link_length: float = 1.0
+    wheel_radius: float = 0.1
+    wheel_width: float = 0.04
+    track: float = 0.3
+    link_radius: float = 0.03
 
 
 class PlantError(RuntimeError):
@@ -26,13 +67,12 @@ class PlantError(RuntimeError):
 
     Attributes
     ----------
-    reason : str
-        A short machine-readable cause, e.g. ``"singular_shape"``.
+    reason : StopReason
     """
 
-    def __init__(self, reason: str, message: str):
+    def __init__(self, reason: StopReason, message: str):
         super().__init__(message)
-        self.reason = reason
+        self.reason = StopReason(reason)
 
 
 class Plant(Protocol):
@@ -40,6 +80,8 @@ class Plant(Protocol):
 
     #: Short name written in summaries, e.g. ``"kinematic"``.
     name: str
+    #: The snake's dimensions, for drawing.
+    geometry: Geometry
 
     def reset(self, g0: np.ndarray, phi0: np.ndarray) -> None:
         """Put the snake at pose g0 (m, m, rad) with shape phi0 (rad), at rest."""
@@ -58,3 +100,16 @@ class Plant(Protocol):
             If the plant cannot continue.
         """
         ...
+
+
+__all__ = [
+    "M_G",
+    "M_PHI",
+    "M_PHI_DOT",
+    "STATE",
+    "STATE_FIELDS",
+    "STATE_SIZE",
+    "Geometry",
+    "Plant",
+    "PlantError",
+]

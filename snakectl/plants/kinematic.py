@@ -11,17 +11,36 @@ a tight adaptive solver.
 from __future__ import annotations
 
 import math
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
-from snakectl._jit import jit
-from snakectl.kinematics import det_A_phi
-from snakectl.plants.base import STATE_SIZE, PlantError
+from snakectl.core.registry import register
+from snakectl.core.spec import Spec
+from snakectl.core.stop import StopReason
+from snakectl.kinematics.snake import det_A_phi
+from snakectl.lie.jit import jit
+from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Geometry, PlantError
 
-#: Largest joint-angle change per RK4 sub-step, rad.
-_MAX_PHI_STEP = 5e-3
 #: |det A_phi| below this is treated as a singular shape.
-_DET_FLOOR = 1e-9
+DET_FLOOR = 1e-9
+
+
+class KinematicPlantSpec(Spec):
+    """The exact kinematic model (9)-(10) under a zero-order hold."""
+
+    type: Literal["kinematic"] = "kinematic"
+    """``kinematic``: the exact model (9)-(10)."""
+    max_phi_step: Annotated[float, Field(gt=0.0, le=0.1)] = 5e-3
+    """Largest joint-angle change per RK4 sub-step of a hold (``zoh`` mode), rad."""
+
+    #: The kinematic model is the ODE a continuous-time run integrates.
+    supports_continuous: ClassVar[bool] = True
+
+    def control_period_problem(self, dt: float) -> str | None:
+        """Any period can be held exactly."""
+        return None
 
 
 @jit
@@ -90,8 +109,8 @@ def integrate_hold(state, u, dt, gamma, max_phi_step):
     umax = max(abs(u[0]), abs(u[1]))
     n = max(1, int(math.ceil(umax * dt / max_phi_step)))  # noqa: RUF046 (numba typing)
     h = dt / n
-    x, y, th = state[0], state[1], state[2]
-    phi0 = state[3:5].copy()
+    x, y, th = state[M_G], state[M_G + 1], state[M_G + 2]
+    phi0 = state[M_PHI : M_PHI + 2].copy()
     if crosses_singularity(phi0, u, dt):
         return 0.0
     p = np.empty(2)
@@ -104,7 +123,7 @@ def integrate_hold(state, u, dt, gamma, max_phi_step):
         dm = abs(det_A_phi(p))
         if dm < det_min:
             det_min = dm
-        if dm < _DET_FLOOR:
+        if dm < DET_FLOOR:
             return 0.0
         k2x, k2y, k2t = _pose_rate(th + 0.5 * h * k1t, p, u, gamma)
         k3x, k3y, k3t = _pose_rate(th + 0.5 * h * k2t, p, u, gamma)
@@ -112,17 +131,17 @@ def integrate_hold(state, u, dt, gamma, max_phi_step):
         dm = abs(det_A_phi(p))
         if dm < det_min:
             det_min = dm
-        if dm < _DET_FLOOR:
+        if dm < DET_FLOOR:
             return 0.0
         k4x, k4y, k4t = _pose_rate(th + h * k3t, p, u, gamma)
         x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
         y += h / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
         th += h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
-    state[0] = x
-    state[1] = y
-    state[2] = th
-    state[3:5] = phi0 + u * dt
-    state[5:7] = u
+    state[M_G] = x
+    state[M_G + 1] = y
+    state[M_G + 2] = th
+    state[M_PHI : M_PHI + 2] = phi0 + u * dt
+    state[M_PHI_DOT : M_PHI_DOT + 2] = u
     return det_min
 
 
@@ -138,20 +157,27 @@ class KinematicPlant:
     """
 
     name = "kinematic"
+    #: The paper's snake (axle-to-joint 1 m), drawn with the MuJoCo model's default wheels.
+    geometry = Geometry()
 
-    def __init__(self, gamma: float, max_phi_step: float = _MAX_PHI_STEP):
+    def __init__(self, gamma: float, max_phi_step: float = KinematicPlantSpec().max_phi_step):
         self.gamma = float(gamma)
         self.max_phi_step = float(max_phi_step)
         self._state = np.zeros(STATE_SIZE)
         self.time = 0.0
 
+    @classmethod
+    def from_spec(cls, spec: KinematicPlantSpec, gamma: float) -> KinematicPlant:
+        """The plant a validated spec describes."""
+        return cls(gamma, max_phi_step=spec.max_phi_step)
+
     def reset(self, g0, phi0) -> None:
-        self._state[:3] = g0
-        self._state[3:5] = phi0
-        self._state[5:7] = 0.0
+        self._state[M_G : M_G + 3] = g0
+        self._state[M_PHI : M_PHI + 2] = phi0
+        self._state[M_PHI_DOT : M_PHI_DOT + 2] = 0.0
         self.time = 0.0
-        if abs(det_A_phi(self._state[3:5])) < _DET_FLOOR:
-            raise PlantError("singular_shape", f"initial shape phi={tuple(phi0)} is singular")
+        if abs(det_A_phi(self._state[M_PHI : M_PHI + 2])) < DET_FLOOR:
+            raise PlantError(StopReason.SINGULAR_SHAPE, f"initial shape phi={tuple(phi0)} is singular")
 
     def observe(self, out) -> None:
         out[:] = self._state
@@ -159,14 +185,22 @@ class KinematicPlant:
     def step(self, phi_dot_cmd, dt) -> None:
         det_min = integrate_hold(self._state, phi_dot_cmd, dt, self.gamma, self.max_phi_step)
         self.time += dt
-        if det_min < _DET_FLOOR:
+        if det_min < DET_FLOOR:
             raise PlantError(
-                "singular_shape",
+                StopReason.SINGULAR_SHAPE,
                 f"the shape reached a singularity (det A_phi ~ 0) during t in "
                 f"[{self.time - dt:.4f}, {self.time:.4f}] s",
             )
         if not np.all(np.isfinite(self._state)):
-            raise PlantError("non_finite", f"the state became non-finite at t = {self.time:.4f} s")
+            raise PlantError(StopReason.NON_FINITE, f"the state became non-finite at t = {self.time:.4f} s")
 
 
-__all__ = ["KinematicPlant", "integrate_hold"]
+register(
+    "plant",
+    "kinematic",
+    KinematicPlantSpec,
+    KinematicPlant.from_spec,
+    summary="the exact kinematic model (9)-(10)",
+)
+
+__all__ = ["DET_FLOOR", "KinematicPlant", "KinematicPlantSpec", "integrate_hold"]

@@ -1,0 +1,275 @@
+"""Non-slip validation: how far MuJoCo's contact physics departs from the paper's model.
+
+Everything here is computed from the MuJoCo plant's slip log (:mod:`snakectl.plants.mujoco.plant`);
+nothing reaches into the loop. Definitions (world frame, flat floor, wheel radius r):
+
+* contact point of a wheel: ``P = c - r e_z``; its velocity ``v_P = v_c + w x (-r e_z)``
+  (``v_c``, ``w`` the wheel's linear and angular velocity);
+* **lateral slip** of a wheel: ``v_P . a`` with ``a`` its axle direction (horizontal);
+  **rolling slip**: ``v_P . (a x e_z)``, the part of the forward velocity not explained by
+  rolling; both vanish under the paper's assumption;
+* **axle lateral velocity**: the velocity of each axle midpoint along its segment's axle, the
+  paper's constraint itself;
+* **friction use**: ``|F_t| / F_n`` of each wheel's contact; **lift-off**: no contact, or a
+  normal force below 1 % of the wheel's static share of the weight;
+* percentages are of the RMS speed of P_c over the run (a ratio of RMS values, which stays
+  meaningful when the snake stops);
+* **body velocity check**: the measured ``(v_l, v_theta)`` of the mid-segment against
+  ``A_phi(phi)^-1 phi_dot`` from the measured shape;
+* **replay drift**: the kinematic model (9) driven by the measured phi and phi_dot from the same
+  start, integrated along the log, against the MuJoCo pose (position as % of the path length
+  travelled by P_c, heading in degrees).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snakectl.plants.mujoco.model import SEGMENTS as SEGMENT_ORDER
+from snakectl.plants.mujoco.model import WHEELS as WHEEL_ORDER
+
+#: A wheel whose normal force is below this share of its static load counts as lifted off.
+_LIFTOFF_SHARE = 0.01
+
+
+def _horizontal_unit(a):
+    h = a.copy()
+    h[..., 2] = 0.0
+    n = np.linalg.norm(h, axis=-1, keepdims=True)
+    return h / np.where(n > 1e-12, n, 1.0)
+
+
+def _stats(x):
+    x = np.abs(np.asarray(x))
+    return float(np.sqrt(np.mean(x**2))), float(np.percentile(x, 99))
+
+
+def replay(t, g0, phi, phi_dot, gamma):
+    """The kinematic model (9) driven by measured phi and phi_dot, from g0.
+
+    The body velocity ``v = A_phi(phi)^-1 phi_dot`` at the log's samples is integrated by the
+    trapezoidal rule on theta and the midpoint heading on x-y.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        s.
+    g0 : array_like, shape (3,)
+        Starting pose (m, m, rad).
+    phi, phi_dot : ndarray, shape (n, 2)
+        Measured joint angles (rad) and rates (rad/s).
+    gamma : float
+        gamma*, rad.
+
+    Returns
+    -------
+    g : ndarray, shape (n, 3)
+    v : ndarray, shape (n, 2)
+        The body velocities used (v_l m/s, v_theta rad/s).
+    """
+    s1, c1 = np.sin(phi[:, 0]), np.cos(phi[:, 0])
+    s2, c2 = np.sin(phi[:, 1]), np.cos(phi[:, 1])
+    a00, a01, a10, a11 = s1, -1.0 - c1, -s2, 1.0 + c2
+    det = a00 * a11 - a01 * a10
+    vl = (a11 * phi_dot[:, 0] - a01 * phi_dot[:, 1]) / det
+    vth = (-a10 * phi_dot[:, 0] + a00 * phi_dot[:, 1]) / det
+    dt = np.diff(t)
+    th = g0[2] + np.concatenate([[0.0], np.cumsum(0.5 * (vth[1:] + vth[:-1]) * dt)])
+    psi_mid = 0.5 * (th[1:] + th[:-1]) - gamma
+    vl_mid = 0.5 * (vl[1:] + vl[:-1])
+    x = g0[0] + np.concatenate([[0.0], np.cumsum(vl_mid * np.cos(psi_mid) * dt)])
+    y = g0[1] + np.concatenate([[0.0], np.cumsum(vl_mid * np.sin(psi_mid) * dt)])
+    return np.stack([x, y, th], axis=1), np.stack([vl, vth], axis=1)
+
+
+def slip_series(log, layout, wheel_radius):
+    """Per-sample slip quantities from a slip log.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``lateral`` and ``rolling`` (n, 6) m/s, ``normal`` (n, 6) N, ``friction_use`` (n, 6),
+        ``found`` (n, 6) bool, ``axle_lateral`` (n, 3) m/s, ``speed`` (n,) m/s (P_c),
+        ``v_measured`` (n, 2) (v_l m/s, v_theta rad/s).
+    """
+    col = layout.columns
+    n = log.shape[0]
+    lat = np.empty((n, 6))
+    roll = np.empty((n, 6))
+    normal = np.empty((n, 6))
+    use = np.empty((n, 6))
+    found = np.empty((n, 6), dtype=bool)
+    ez = np.array([0.0, 0.0, 1.0])
+    for j, w in enumerate(WHEEL_ORDER):
+        vc = log[:, col[f"linvel_{w}"]]
+        om = log[:, col[f"angvel_{w}"]]
+        a = _horizontal_unit(log[:, col[f"axis_{w}"]])
+        vp = vc + np.cross(om, -wheel_radius * ez)
+        fwd = np.cross(a, ez)
+        lat[:, j] = np.sum(vp * a, axis=1)
+        roll[:, j] = np.sum(vp * fwd, axis=1)
+        # contact sensor, reduce="netforce": (found, force of the wheel on the floor in world axes)
+        c = log[:, col[f"contact_{w}"]]
+        found[:, j] = c[:, 0] > 0.5
+        fn = np.maximum(-c[:, 3], 0.0)
+        ft = np.hypot(c[:, 1], c[:, 2])
+        normal[:, j] = np.where(found[:, j], fn, 0.0)
+        use[:, j] = np.where(found[:, j] & (fn > 1e-9), ft / np.maximum(fn, 1e-9), np.nan)
+    axle = np.empty((n, 3))
+    for j, s in enumerate(SEGMENT_ORDER):
+        v = log[:, col[f"linvel_axle_{s}"]]
+        y = _horizontal_unit(log[:, col[f"lateral_{s}"]])
+        axle[:, j] = np.sum(v * y, axis=1)
+    v_mid = log[:, col["linvel_axle_mid"]]
+    heading = _horizontal_unit(np.cross(log[:, col["lateral_mid"]], ez))
+    v_l = np.sum(v_mid * heading, axis=1)
+    v_th = log[:, col["angvel_mid"]][:, 2]
+    return {
+        "lateral": lat,
+        "rolling": roll,
+        "normal": normal,
+        "friction_use": use,
+        "found": found,
+        "axle_lateral": axle,
+        "speed": np.linalg.norm(v_mid[:, :2], axis=1),
+        "v_measured": np.stack([v_l, v_th], axis=1),
+    }
+
+
+def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma):
+    """The ``metrics.slip`` block of a physics run's summary.
+
+    Parameters
+    ----------
+    log : ndarray, shape (n, width)
+        The slip log.
+    layout : SensorLayout
+    wheel_radius : float
+        m.
+    wheel_static_load : float
+        A wheel's share of the snake's weight at rest, N.
+    gamma : float
+        gamma*, rad.
+
+    Returns
+    -------
+    dict
+    """
+    s = slip_series(log, layout, wheel_radius)
+    col = layout.columns
+    t = log[:, col["t"]][:, 0]
+    speed_rms = float(np.sqrt(np.mean(s["speed"] ** 2)))
+    scale = 100.0 / speed_rms if speed_rms > 0 else float("nan")
+    wheels = {}
+    for j, w in enumerate(WHEEL_ORDER):
+        lat_rms, lat_p99 = _stats(s["lateral"][:, j])
+        rol_rms, rol_p99 = _stats(s["rolling"][:, j])
+        use = s["friction_use"][:, j]
+        lifted = (~s["found"][:, j]) | (s["normal"][:, j] < _LIFTOFF_SHARE * wheel_static_load)
+        wheels[w] = {
+            "lateral_rms_m_s": lat_rms,
+            "lateral_p99_m_s": lat_p99,
+            "lateral_rms_pct": lat_rms * scale,
+            "lateral_p99_pct": lat_p99 * scale,
+            "rolling_rms_m_s": rol_rms,
+            "rolling_p99_m_s": rol_p99,
+            "rolling_rms_pct": rol_rms * scale,
+            "rolling_p99_pct": rol_p99 * scale,
+            "normal_force_mean_n": float(np.mean(s["normal"][:, j])),
+            "normal_force_min_n": float(np.min(s["normal"][:, j])),
+            "friction_use_p99": float(np.nanpercentile(use, 99)) if np.any(np.isfinite(use)) else None,
+            "friction_use_max": float(np.nanmax(use)) if np.any(np.isfinite(use)) else None,
+            "liftoff_fraction": float(np.mean(lifted)),
+        }
+    axles = {}
+    for j, seg in enumerate(SEGMENT_ORDER):
+        rms, p99 = _stats(s["axle_lateral"][:, j])
+        axles[seg] = {"lateral_rms_m_s": rms, "lateral_p99_m_s": p99, "lateral_rms_pct": rms * scale}
+    g = log[:, col["g"]]
+    phi = log[:, col["phi"]]
+    phi_dot = log[:, col["phi_dot"]]
+    g_rep, v_model = replay(t, g[0], phi, phi_dot, gamma)
+    dv = s["v_measured"] - v_model
+    path = float(np.sum(np.linalg.norm(np.diff(g[:, :2], axis=0), axis=1)))
+    dpos = np.linalg.norm(g_rep[:, :2] - g[:, :2], axis=1)
+    dhead = np.degrees(np.abs(g_rep[:, 2] - g[:, 2]))
+    lat_all = np.abs(s["lateral"])
+    return {
+        "samples": int(t.size),
+        "speed_rms_m_s": speed_rms,
+        "wheels": wheels,
+        "axles": axles,
+        "worst_wheel_lateral_rms_pct": max(w["lateral_rms_pct"] for w in wheels.values()),
+        "worst_wheel_rolling_rms_pct": max(w["rolling_rms_pct"] for w in wheels.values()),
+        "lateral_rms_pct_all_wheels": float(np.sqrt(np.mean(lat_all**2))) * scale,
+        "liftoff_fraction_max": max(w["liftoff_fraction"] for w in wheels.values()),
+        "friction_use_max": max((w["friction_use_max"] or 0.0) for w in wheels.values()),
+        "body_velocity_error_rms": {
+            "v_l_m_s": float(np.sqrt(np.mean(dv[:, 0] ** 2))),
+            "v_theta_rad_s": float(np.sqrt(np.mean(dv[:, 1] ** 2))),
+        },
+        "replay_drift": {
+            "path_length_m": path,
+            "position_final_m": float(dpos[-1]),
+            "position_max_m": float(dpos.max()),
+            "position_final_pct_of_path": float(100.0 * dpos[-1] / path) if path > 0 else None,
+            "position_max_pct_of_path": float(100.0 * dpos.max() / path) if path > 0 else None,
+            "heading_final_deg": float(dhead[-1]),
+            "heading_max_deg": float(dhead.max()),
+        },
+    }
+
+
+def physics_validation(plant, command, phi_dot, duration_s: float, record_rate_hz: float):
+    """The ``metrics.slip`` block of a physics run and the slip columns of its time series.
+
+    Parameters
+    ----------
+    plant : MujocoPlant
+        After the run (its slip log and lift-off counts).
+    command, phi_dot : ndarray, shape (n, 2)
+        The run's joint-rate commands and measured joint rates at the control instants, rad/s.
+    duration_s : float
+        The run's requested duration, s.
+    record_rate_hz : float
+        Rate of the time-series file, Hz (the slip columns are thinned to about it).
+
+    Returns
+    -------
+    summary : dict
+    series : dict of str to ndarray
+        ``slip_t``, ``slip_lateral``, ``slip_rolling``, ``slip_normal``, ``slip_friction_use``
+        (per wheel), ``slip_axle_lateral`` (per axle), ``slip_speed``.
+    """
+    log = plant.slip_log()
+    spec = plant.spec
+    summary = slip_summary(log, plant.layout, spec.wheel_radius, plant.weight_n / 6.0, plant.gamma)
+    # lift-off from every physics step (the slip log may be sparser)
+    lifted = plant.liftoff_fraction()
+    for w, frac in zip(summary["wheels"], lifted, strict=True):
+        summary["wheels"][w]["liftoff_fraction_every_step"] = float(frac)
+    summary["liftoff_fraction_max"] = max(summary["liftoff_fraction_max"], float(lifted.max()))
+    force = log[:, plant.layout.columns["act_force"]]
+    summary["actuators"] = {
+        "command_saturated_fraction": float(np.mean(np.any(np.abs(command) >= spec.ctrl_limit, axis=1))),
+        "force_saturated_fraction": float(np.mean(np.any(np.abs(force) >= 0.999 * spec.force_limit, axis=1))),
+        "force_abs_max_n_m": float(np.abs(force).max()) if force.size else None,
+        "rate_tracking_error_rms_rad_s": float(np.sqrt(np.nanmean((phi_dot - command) ** 2))),
+    }
+    series = slip_series(log, plant.layout, spec.wheel_radius)
+    t = log[:, plant.layout.columns["t"]][:, 0]
+    stride = max(1, round(t.size / max(1.0, duration_s * record_rate_hz)))
+    sel = slice(0, None, stride)
+    ts = {
+        "slip_t": t[sel],
+        "slip_lateral": series["lateral"][sel],
+        "slip_rolling": series["rolling"][sel],
+        "slip_normal": series["normal"][sel],
+        "slip_friction_use": series["friction_use"][sel],
+        "slip_axle_lateral": series["axle_lateral"][sel],
+        "slip_speed": series["speed"][sel],
+    }
+    return summary, ts
+
+
+__all__ = ["SEGMENT_ORDER", "WHEEL_ORDER", "physics_validation", "replay", "slip_series", "slip_summary"]

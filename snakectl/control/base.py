@@ -1,0 +1,228 @@
+"""What the loops need of a controller: the :class:`Controller` protocol and its signal layout.
+
+At every control instant a loop hands the controller an :class:`Observation` (time, measured
+pose, shape and rates, and the reference at that instant) and holds the joint-rate command it
+returns for one period. The controller returns one flat vector, its :class:`Signals` layout:
+the command ``phi_dot_cmd`` (rad/s) first, then the named diagnostics the controller declares
+(the TF law: v, omega, z, f, xi, alpha; an open-loop gait: its desired shape). The loops store
+every sample of it; metrics, figures and recordings read the diagnostics by name.
+
+A controller may offer a compiled form (:class:`CompiledController`): a numba kernel with the
+same inputs and output, which a plant's compiled loop calls at every control instant without
+returning to Python. The Python :meth:`Controller.command` of such a controller calls the same
+kernel, so both paths give the same numbers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+from numba import types
+
+_VEC = types.float64[::1]
+#: Signature of :attr:`ContinuousForm.rhs`: (x, g_r, v_r, eta_r, eta_r_dot, params, out, dx).
+CONTINUOUS_RHS = types.void(_VEC, _VEC, _VEC, _VEC, _VEC, _VEC, _VEC, _VEC)
+#: Signature of :attr:`ContinuousForm.project`: (x,).
+CONTINUOUS_PROJECT = types.void(_VEC)
+
+#: The command every controller returns first: the two joint rates, rad/s.
+COMMAND = ("phi_dot_cmd", 2, "rad/s")
+#: Where the command sits in every controller's output vector (first, by :meth:`Signals.of_controller`).
+CMD = 0
+
+
+@dataclass(frozen=True)
+class Signals:
+    """A named layout of a flat vector: ``(name, size, unit)`` per block, in order.
+
+    Attributes
+    ----------
+    fields : tuple of (str, int, str)
+    """
+
+    fields: tuple[tuple[str, int, str], ...]
+
+    @classmethod
+    def of_controller(cls, diagnostics) -> Signals:
+        """The command followed by the given diagnostic blocks."""
+        return cls((COMMAND, *tuple(diagnostics)))
+
+    @property
+    def size(self) -> int:
+        """Total width."""
+        return sum(n for _, n, _ in self.fields)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Block names, in order."""
+        return tuple(name for name, _, _ in self.fields)
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.names
+
+    def slice(self, name: str) -> slice:
+        """The columns of a block."""
+        i = 0
+        for f, n, _ in self.fields:
+            if f == name:
+                return slice(i, i + n)
+            i += n
+        raise KeyError(f"no signal named {name!r}; signals: {self.names}")
+
+    def unit(self, name: str) -> str:
+        """The unit of a block."""
+        return next(u for f, _, u in self.fields if f == name)
+
+
+class Observation(NamedTuple):
+    """What a controller sees at one control instant.
+
+    Attributes
+    ----------
+    t : float
+        Time, s.
+    g : ndarray, shape (3,)
+        Measured pose of R_c (x m, y m, theta rad).
+    phi : ndarray, shape (2,)
+        Measured joint angles, rad.
+    phi_dot : ndarray, shape (2,)
+        Measured joint rates, rad/s.
+    g_r : ndarray, shape (3,)
+        Reference pose (m, m, rad).
+    v_r : ndarray, shape (3,)
+        Reference body velocity (m/s, m/s, rad/s).
+    eta_r, eta_r_dot : ndarray, shape (2,)
+        Reference shape and its rate (1/s).
+    """
+
+    t: float
+    g: np.ndarray
+    phi: np.ndarray
+    phi_dot: np.ndarray
+    g_r: np.ndarray
+    v_r: np.ndarray
+    eta_r: np.ndarray
+    eta_r_dot: np.ndarray
+
+
+@dataclass(frozen=True)
+class CompiledController:
+    """A controller as a numba kernel, for compiled loops.
+
+    Attributes
+    ----------
+    step : numba dispatcher
+        ``step(t, meas, g_r, v_r, eta_r, eta_r_dot, params, state, dt, out)``: ``meas`` is the
+        plant measurement (layout :data:`snakectl.plants.base.STATE_FIELDS`), ``out`` the
+        output vector (layout :attr:`Controller.signals`), written in place; ``state`` is the
+        controller's state, moved in place to ``t + dt``.
+    params : ndarray
+        Constant parameters the kernel reads.
+    state : ndarray
+        The controller's state; the same array the Python object uses.
+    """
+
+    step: Callable
+    params: np.ndarray
+    state: np.ndarray
+
+
+@dataclass(frozen=True)
+class ContinuousForm:
+    """A controller's closed loop with the kinematic model as one ODE, for continuous-time runs.
+
+    Attributes
+    ----------
+    rhs : numba dispatcher
+        ``rhs(x, g_r, v_r, eta_r, eta_r_dot, params, out, dx)``: the rate ``dx`` of the closed
+        loop state ``x = (g (3), phi (2), controller state)``; ``out`` receives the output
+        vector (layout :attr:`Controller.signals`). Compiled for :data:`CONTINUOUS_RHS` (e.g.
+        with :func:`snakectl.lie.jit.jit_signature`), so that the integrator takes it as a
+        first-class function and stays cached.
+    project : numba dispatcher
+        ``project(x)``: pulls x back onto the state's manifold after a step, in place; compiled
+        for :data:`CONTINUOUS_PROJECT`.
+    params : ndarray
+    state : ndarray
+        The controller's state at t = 0 (after :meth:`Controller.reset`).
+    """
+
+    rhs: Callable
+    project: Callable
+    params: np.ndarray
+    state: np.ndarray
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """The interface every controller implements (:class:`ControllerBase` gives the defaults of
+    the optional methods)."""
+
+    #: Short name written in summaries, e.g. ``"tf"``.
+    name: str
+    #: Layout of the vector :meth:`command` returns (command first, then diagnostics).
+    signals: Signals
+
+    def reset(self, obs: Observation) -> dict:
+        """Initialise the controller's state at the first instant; returns facts for the summary
+        (``summary.json`` ``initial``), e.g. how the internal state was chosen."""
+        ...
+
+    def command(self, obs: Observation, dt: float) -> np.ndarray:
+        """The output vector at ``obs.t``: the joint-rate command to hold over ``[t, t + dt)``
+        (rad/s) and the diagnostics; the controller's state moves to ``t + dt``. The array may
+        be reused by the next call."""
+        ...
+
+    def compiled(self) -> CompiledController | None:
+        """The compiled form, or None for a controller that runs in Python only."""
+        ...
+
+    def continuous(self) -> ContinuousForm | None:
+        """The closed loop as an ODE, or None for a controller that only runs under a hold."""
+        ...
+
+    def series(self, diagnostics: dict, eta_r: np.ndarray) -> dict:
+        """Further named time series derived from recorded diagnostics (for the time-series
+        file and the recording), e.g. the TF's transversality margins along the run."""
+        ...
+
+
+class ControllerBase:
+    """A convenient base: subclasses set ``name`` and ``signals`` and write :meth:`command`
+    (and :meth:`reset` if they have a state); the optional capabilities default to none."""
+
+    name = "controller"
+    signals = Signals.of_controller(())
+
+    def reset(self, obs: Observation) -> dict:
+        return {}
+
+    def command(self, obs: Observation, dt: float) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def compiled(self) -> CompiledController | None:
+        return None
+
+    def continuous(self) -> ContinuousForm | None:
+        return None
+
+    def series(self, diagnostics: dict, eta_r: np.ndarray) -> dict:
+        return {}
+
+
+__all__ = [
+    "CMD",
+    "COMMAND",
+    "CONTINUOUS_PROJECT",
+    "CONTINUOUS_RHS",
+    "CompiledController",
+    "ContinuousForm",
+    "Controller",
+    "ControllerBase",
+    "Observation",
+    "Signals",
+]

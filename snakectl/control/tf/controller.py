@@ -1,0 +1,102 @@
+"""The TF tracking controller behind the :class:`~snakectl.control.base.Controller` protocol."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snakectl.control.base import CompiledController, ContinuousForm, ControllerBase, Observation
+from snakectl.control.tf.certificate import margins_along
+from snakectl.control.tf.continuous import closed_loop_rhs, project
+from snakectl.control.tf.law import N_ALPHA, OUT_SIZE, SIGNALS, control_step, initial_alpha
+from snakectl.control.tf.spec import TFControllerSpec
+
+
+class TFController(ControllerBase):
+    """The law of Theorem 1 with its state alpha on S^1 x SO(3), for a zero-order-hold loop.
+
+    Parameters
+    ----------
+    spec : TFControllerSpec
+        Validated settings (gains already time-scaled if the scenario is).
+
+    Attributes
+    ----------
+    alpha : ndarray, shape (10,)
+        (theta3 rad, Q row-major), moved in place by every command.
+    """
+
+    name = "tf"
+    signals = SIGNALS
+
+    def __init__(self, spec: TFControllerSpec):
+        self.spec = spec
+        self.params = spec.packed()
+        self.alpha = np.zeros(N_ALPHA)
+        self.alpha[1::4] = 1.0  # Q = I until reset
+        self.out = np.zeros(OUT_SIZE)
+        self._meas = np.zeros(7)
+
+    @property
+    def gamma(self) -> float:
+        """gamma*, rad."""
+        return self.spec.gamma
+
+    @property
+    def theta3(self) -> float:
+        """Current theta3, rad."""
+        return float(self.alpha[0])
+
+    @property
+    def Q(self) -> np.ndarray:
+        """Current rotation part of alpha, shape (3, 3)."""
+        return self.alpha[1:10].reshape(3, 3).copy()
+
+    def reset(self, obs: Observation) -> dict:
+        """alpha(0) minimising ||z(0)|| (:func:`~snakectl.control.tf.law.initial_alpha`)."""
+        alpha0, z0 = initial_alpha(obs.g, obs.phi, obs.g_r, obs.eta_r, self.spec)
+        self.alpha[:] = alpha0
+        return {"alpha0": alpha0.tolist(), "z_norm0": z0, "method": "argmin ||z(0)||"}
+
+    def set_alpha(self, alpha) -> None:
+        """Set alpha = (theta3 rad, Q row-major) directly, e.g. to restart from a recorded state."""
+        self.alpha[:] = np.asarray(alpha, dtype=float)
+
+    def command(self, obs: Observation, dt: float) -> np.ndarray:
+        """The output vector (layout :data:`~snakectl.control.tf.law.SIGNALS`) at obs.t; alpha
+        moves to t + dt. The array is reused by the next call."""
+        m = self._meas
+        m[0:3] = obs.g
+        m[3:5] = obs.phi
+        m[5:7] = obs.phi_dot
+        control_step(
+            obs.t, m, obs.g_r, obs.v_r, obs.eta_r, obs.eta_r_dot, self.params, self.alpha, dt, self.out
+        )
+        return self.out
+
+    def compiled(self) -> CompiledController:
+        """:func:`~snakectl.control.tf.law.control_step` with this controller's parameters and alpha."""
+        return CompiledController(step=control_step, params=self.params, state=self.alpha)
+
+    def continuous(self) -> ContinuousForm:
+        """The closed loop with the kinematic model (:mod:`snakectl.control.tf.continuous`)."""
+        return ContinuousForm(rhs=closed_loop_rhs, project=project, params=self.params, state=self.alpha)
+
+    def series(self, diagnostics: dict, eta_r: np.ndarray) -> dict:
+        """The transversality margins along the run: ``sigma_min_H`` and ``tf_gap`` per sample
+        (NaN where alpha is not finite)."""
+        alpha = diagnostics["alpha"]
+        ok = np.all(np.isfinite(alpha), axis=1)
+        sig = np.full(alpha.shape[0], np.nan)
+        gap = np.full(alpha.shape[0], np.nan)
+        if np.any(ok):
+            s, g = margins_along(
+                np.ascontiguousarray(alpha[ok]),
+                np.ascontiguousarray(eta_r[ok]),
+                self.spec.gamma,
+                self.spec.tf.packed(),
+            )
+            sig[ok], gap[ok] = s, g
+        return {"sigma_min_H": sig, "tf_gap": gap}
+
+
+__all__ = ["TFController"]

@@ -1,0 +1,272 @@
+"""The tracking controller of Theorem 1, eqs (23)-(25), with its internal state alpha.
+
+At each control instant the law reads the plant's pose g and shape phi, the reference
+``(g_r, v_r, eta_r, eta_r_dot)``, and its own state ``alpha = (theta3, Q)`` in S^1 x SO(3),
+and returns the body velocity v, the joint-rate command ``phi_dot = A_phi(phi) v`` and the rate
+omega of alpha. With ``z_g = g~ f_g^-1``, ``z_eta = eta~ - f_eta`` and
+``M = dR_{f_g^-1}(g~) dL_{z_g}(f_g)``::
+
+    B_v   = M X(f_g) C                      B_w = -M d_alpha f_g Y
+    P_g   = dR_{f_g^-1}(g~) (p_g - dL_{z_g} d_eta_r f_g eta_r_dot)
+    P_eta = -eta_r_dot - d_eta_r f_eta eta_r_dot
+    B     = B_v A(eta_r + f_eta)^-1 d_alpha f_eta Y + B_w
+    P     = P_g - B_v A(eta_r + f_eta)^-1 P_eta
+    omega = -B' (B B')^-1 (k_g z_g + P)
+    v     = A(eta)^-1 (d_alpha f_eta Y omega - P_eta - k_eta z_eta)
+
+(B_w uses dR_{f_g^-1}, as the derivation and the proof require; the paper's print of (23)
+drops the inverse.) The ``"section5"`` variant is the one of the paper's simulations: the
+eta_r_dot terms are not pre-compensated (P_eta = 0 and the eta_r_dot part of P_g dropped). The
+``"full"`` variant keeps them, and then ``z_eta`` decays at rate k_eta and ``z_g`` at k_g.
+
+The command is meant for a zero-order hold: :func:`control_step` returns the command to
+hold over ``[t, t + dt)`` and moves alpha exactly along that constant omega to ``t + dt``
+(``theta3 += omega_1 dt``, ``Q <- Q expm(skew(omega_2..4) dt)``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from snakectl.control.base import Signals
+from snakectl.control.tf.transverse import transverse
+from snakectl.kinematics.snake import A_eta_inv, A_phi, C_matrix
+from snakectl.lie import se2
+from snakectl.lie.jit import jit
+from snakectl.lie.linalg import mm, mmt, mv, solve_spd3
+from snakectl.lie.so3 import expm, reorthonormalize, super_fibonacci
+
+#: Layout of the law's output vector: the command, then the diagnostics.
+SIGNALS = Signals.of_controller(
+    (
+        ("v", 2, "m/s, rad/s"),  # body velocity (v_l, v_theta) of the mid-segment
+        ("omega", 4, "rad/s"),  # rate of alpha
+        ("z", 5, "m, m, rad, -, -"),  # (z_g, z_eta)
+        ("f", 5, "m, m, rad, -, -"),  # transverse function value (f_g, f_eta)
+        ("xi", 5, "m, m, rad, -, -"),  # error state (g~, eta~)
+        ("alpha", 10, "rad, -"),  # (theta3, Q row-major) at the control instant
+    )
+)
+#: Width of the output vector.
+OUT_SIZE = SIGNALS.size
+# Offsets of the blocks, as compile-time constants for the kernels.
+O_CMD = SIGNALS.slice("phi_dot_cmd").start
+O_V = SIGNALS.slice("v").start
+O_OMEGA = SIGNALS.slice("omega").start
+O_Z = SIGNALS.slice("z").start
+O_F = SIGNALS.slice("f").start
+O_XI = SIGNALS.slice("xi").start
+O_ALPHA = SIGNALS.slice("alpha").start
+#: Entries of the controller state alpha = (theta3, Q row-major).
+N_ALPHA = 10
+
+
+@jit
+def _error_terms(g, eta, g_r, eta_r, theta3, Q, cp):
+    """Everything both the law and the initialisation need: xi, f, z and the matrices."""
+    gamma = cp[0]
+    prm = cp[4:]
+    g_t = se2.compose(se2.inverse(g_r), g)
+    g_t[2] = se2.wrap_angle(g_t[2])
+    eta_t = eta - eta_r
+    f, dfY, dfe = transverse(theta3, Q, eta_r, gamma, prm)
+    f_g = f[:3]
+    f_g_inv = se2.inverse(f_g)
+    z_g = se2.compose(g_t, f_g_inv)
+    z_g[2] = se2.wrap_angle(z_g[2])
+    z_eta = eta_t - f[3:]
+    dR_ = se2.dR(f_g_inv, g_t)
+    M = mm(dR_, se2.dL(z_g))
+    return g_t, eta_t, f, dfY, dfe, z_g, z_eta, dR_, M
+
+
+@jit
+def control_law(g, phi, g_r, v_r, eta_r, eta_r_dot, theta3, Q, cp, out):
+    """Evaluate (24)-(25) at one instant; write the output vector (layout :data:`SIGNALS`).
+
+    Parameters
+    ----------
+    g : ndarray, shape (3,)
+        Pose of R_c (m, m, rad).
+    phi : ndarray, shape (2,)
+        Joint angles, rad.
+    g_r : ndarray, shape (3,)
+        Reference pose (m, m, rad).
+    v_r : ndarray, shape (3,)
+        Reference body velocity (m/s, m/s, rad/s).
+    eta_r, eta_r_dot : ndarray, shape (2,)
+        Reference shape and its rate (1/s).
+    theta3 : float
+        Controller state, rad.
+    Q : ndarray, shape (3, 3)
+        Controller state, a rotation.
+    cp : ndarray
+        :meth:`~snakectl.control.tf.spec.TFControllerSpec.packed`.
+    out : ndarray, shape (OUT_SIZE,)
+        Written in place.
+    """
+    gamma, k_g, k_eta, full = cp[0], cp[1], cp[2], cp[3]
+    eta = np.empty(2)
+    eta[0] = math.tan(0.5 * phi[0])
+    eta[1] = math.tan(0.5 * phi[1])
+    g_t, eta_t, f, dfY, dfe, z_g, z_eta, dR_, M = _error_terms(g, eta, g_r, eta_r, theta3, Q, cp)
+    Cm = C_matrix(gamma)
+    B_v = mm(M, mm(se2.X(f[:3]), Cm))
+    B_w = -mm(M, dfY[:3, :])
+    Df_eta = dfY[3:, :]
+    Af_inv = A_eta_inv(eta_r + f[3:])
+    B = mm(B_v, mm(Af_inv, Df_eta)) + B_w
+    from_ref = np.empty(3)
+    pg = np.empty(3)
+    pg[0] = -(v_r[0] - g_t[1] * v_r[2])
+    pg[1] = -(v_r[1] + g_t[0] * v_r[2])
+    pg[2] = -v_r[2]
+    P_eta = np.zeros(2)
+    if full > 0.5:
+        from_ref[:] = pg - mv(se2.dL(z_g), mv(dfe[:3, :], eta_r_dot))
+        P_eta[:] = -eta_r_dot - mv(dfe[3:, :], eta_r_dot)
+    else:
+        from_ref[:] = pg
+    P = mv(dR_, from_ref) - mv(B_v, mv(Af_inv, P_eta))
+    rhs = k_g * z_g + P
+    omega = -mv(B.T, solve_spd3(mmt(B), rhs))
+    v = mv(A_eta_inv(eta), mv(Df_eta, omega) - P_eta - k_eta * z_eta)
+    phi_dot = mv(A_phi(phi), v)
+    out[O_CMD : O_CMD + 2] = phi_dot
+    out[O_V : O_V + 2] = v
+    out[O_OMEGA : O_OMEGA + 4] = omega
+    out[O_Z : O_Z + 3] = z_g
+    out[O_Z + 3 : O_Z + 5] = z_eta
+    out[O_F : O_F + 5] = f
+    out[O_XI : O_XI + 3] = g_t
+    out[O_XI + 3 : O_XI + 5] = eta_t
+    out[O_ALPHA] = theta3
+    out[O_ALPHA + 1 : O_ALPHA + 10] = Q.ravel()
+
+
+@jit
+def advance_alpha(alpha, omega, dt):
+    """Move alpha = (theta3, Q) along a constant omega for dt seconds, exactly, in place.
+
+    Parameters
+    ----------
+    alpha : ndarray, shape (10,)
+        (theta3 rad, Q row-major); updated in place.
+    omega : ndarray, shape (4,)
+        Rate, rad/s.
+    dt : float
+        Hold time, s.
+    """
+    th = alpha[0] + omega[0] * dt
+    alpha[0] = se2.wrap_angle(th)
+    Q = alpha[1:10].copy().reshape((3, 3))
+    Qn = reorthonormalize(mm(Q, expm(omega[1:4] * dt)))
+    alpha[1:10] = Qn.ravel()
+
+
+@jit
+def control_step(t, meas, g_r, v_r, eta_r, eta_r_dot, cp, alpha, dt, out):
+    """:func:`control_law` at alpha, then :func:`advance_alpha` over the hold time dt.
+
+    The compiled-controller kernel of :class:`snakectl.control.base.CompiledController`:
+    ``meas`` is a plant measurement (g, phi, phi_dot); t is not used (the law is autonomous
+    given the reference).
+    """
+    Q = alpha[1:10].copy().reshape((3, 3))
+    control_law(meas[0:3], meas[3:5], g_r, v_r, eta_r, eta_r_dot, alpha[0], Q, cp, out)
+    advance_alpha(alpha, out[O_OMEGA : O_OMEGA + 4], dt)
+
+
+@jit
+def _z_and_jacobian(g, eta, g_r, eta_r, theta3, Q, cp):
+    """z and dz/d(omega) with plant and reference frozen: J = [B_w; -d_alpha f_eta Y]."""
+    _, _, _, dfY, _, z_g, z_eta, _, M = _error_terms(g, eta, g_r, eta_r, theta3, Q, cp)
+    z = np.empty(5)
+    z[:3] = z_g
+    z[3:] = z_eta
+    J = np.empty((5, 4))
+    J[:3, :] = -mm(M, dfY[:3, :])
+    J[3:, :] = -dfY[3:, :]
+    return z, J
+
+
+@jit
+def _z_norms_on_grid(g, eta, g_r, eta_r, thetas, Qs, cp):
+    out = np.empty((thetas.shape[0], Qs.shape[0]))
+    for i in range(thetas.shape[0]):
+        for j in range(Qs.shape[0]):
+            z, _ = _z_and_jacobian(g, eta, g_r, eta_r, thetas[i], Qs[j].copy(), cp)
+            out[i, j] = math.sqrt(np.sum(z * z))
+    return out
+
+
+def initial_alpha(g, phi, g_r, eta_r, spec, n_theta=24, n_rot=512, iterations=50):
+    """The alpha(0) that minimises ||z(0)||: a grid search refined by Levenberg-Marquardt.
+
+    The grid is deterministic (``n_theta`` equally spaced theta3 times ``n_rot``
+    super-Fibonacci rotations), so the same inputs always give the same alpha(0).
+
+    Parameters
+    ----------
+    g : array_like, shape (3,)
+        Initial pose (m, m, rad).
+    phi : array_like, shape (2,)
+        Initial joint angles, rad.
+    g_r : array_like, shape (3,)
+        Reference pose at t = 0.
+    eta_r : array_like, shape (2,)
+        Reference shape at t = 0.
+    spec : TFControllerSpec
+    n_theta, n_rot : int
+        Grid size.
+    iterations : int
+        Refinement steps.
+
+    Returns
+    -------
+    alpha : ndarray, shape (10,)
+        (theta3 rad, Q row-major).
+    z_norm : float
+        ||z(0)|| at that alpha.
+    """
+    cp = spec.packed()
+    g = np.asarray(g, float)
+    eta = np.tan(0.5 * np.asarray(phi, float))
+    g_r = np.asarray(g_r, float)
+    eta_r = np.asarray(eta_r, float)
+    thetas = np.linspace(-np.pi, np.pi, n_theta, endpoint=False)
+    Qs = np.ascontiguousarray(super_fibonacci(n_rot))
+    norms = _z_norms_on_grid(g, eta, g_r, eta_r, thetas, Qs, cp)
+    i, j = np.unravel_index(int(np.argmin(norms)), norms.shape)
+    theta3, Q = float(thetas[i]), Qs[j].copy()
+    z, J = _z_and_jacobian(g, eta, g_r, eta_r, theta3, Q, cp)
+    cost = float(z @ z)
+    lam = 1e-3
+    for _ in range(iterations):
+        step = -np.linalg.solve(J.T @ J + lam * np.eye(4), J.T @ z)
+        th_new = float(se2.wrap_angle(theta3 + step[0]))
+        Q_new = reorthonormalize(Q @ expm(step[1:]))
+        z_new, J_new = _z_and_jacobian(g, eta, g_r, eta_r, th_new, Q_new, cp)
+        c_new = float(z_new @ z_new)
+        if c_new < cost:
+            theta3, Q, z, J, cost = th_new, Q_new, z_new, J_new, c_new
+            lam = max(lam / 3.0, 1e-9)
+        else:
+            lam *= 10.0
+            if lam > 1e6:
+                break
+    alpha = np.concatenate([[theta3], Q.ravel()])
+    return alpha, math.sqrt(cost)
+
+
+__all__ = [
+    "N_ALPHA",
+    "OUT_SIZE",
+    "SIGNALS",
+    "advance_alpha",
+    "control_law",
+    "control_step",
+    "initial_alpha",
+]

@@ -1,0 +1,121 @@
+"""One registry of the components a scenario can name: plants, controllers, reference generators.
+
+An entry is a type name, the pydantic spec that configures it (the scenario's ``plant:``,
+``controller:`` or ``reference.generator:`` mapping, validated strictly) and a factory that
+builds the component from a validated spec. The scenario schema builds its unions from the
+entries, the CLI its ``--plant`` choices, and the error messages their lists of types, so a new
+component is one module and one :func:`register` call (``docs/extending.md``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+#: The kinds of component a scenario can name, with the scenario key that selects one.
+KINDS = {"plant": "plant", "controller": "controller", "generator": "reference.generator"}
+
+
+@dataclass(frozen=True)
+class Component:
+    """A registered component.
+
+    Attributes
+    ----------
+    kind : str
+        ``"plant"``, ``"controller"`` or ``"generator"``.
+    type : str
+        The value of the spec's ``type`` key that selects it.
+    spec : type
+        The pydantic model (a :class:`snakectl.core.spec.Spec`) of its settings; its ``type``
+        field is ``Literal[type]``.
+    factory : callable
+        Builds the component from a validated spec. Plants: ``factory(spec, gamma)`` (gamma*,
+        rad, places R_c on the body); controllers: ``factory(spec)``; generators:
+        ``factory(spec)`` returning the reference table rows.
+    summary : str
+        One line for listings and error messages.
+    """
+
+    kind: str
+    type: str
+    spec: type
+    factory: Callable
+    summary: str = ""
+
+
+_ENTRIES: dict[str, dict[str, Component]] = {kind: {} for kind in KINDS}
+_version = 0
+
+
+def register(kind: str, type: str, spec: type, factory: Callable, summary: str = "") -> Component:
+    """Register a component so that scenarios can name it.
+
+    Parameters
+    ----------
+    kind : {"plant", "controller", "generator"}
+    type : str
+        The type name scenarios use (``controller: {type: NAME, ...}``).
+    spec : type
+        Its pydantic settings model; must declare ``type: Literal[NAME]``.
+    factory : callable
+        See :class:`Component`.
+    summary : str
+        One line of documentation.
+
+    Returns
+    -------
+    Component
+
+    Raises
+    ------
+    ValueError
+        On an unknown kind, a spec whose ``type`` field does not accept the name, or a name
+        already registered with another spec.
+    """
+    global _version
+    if kind not in _ENTRIES:
+        raise ValueError(f"unknown component kind {kind!r}; one of {sorted(_ENTRIES)}")
+    field = getattr(spec, "model_fields", {}).get("type")
+    if field is None or getattr(field.annotation, "__args__", None) != (type,):
+        raise ValueError(f"{spec.__name__} must declare the field type: Literal[{type!r}]")
+    old = _ENTRIES[kind].get(type)
+    if old is not None and old.spec is not spec:
+        raise ValueError(f"a {kind} named {type!r} is already registered ({old.spec.__name__})")
+    entry = Component(kind=kind, type=type, spec=spec, factory=factory, summary=summary)
+    _ENTRIES[kind][type] = entry
+    _version += 1
+    return entry
+
+
+def unregister(kind: str, type: str) -> None:
+    """Remove a registered component (for tests and notebooks that register one for a while)."""
+    global _version
+    del _ENTRIES[kind][type]
+    _version += 1
+
+
+def get(kind: str, type: str) -> Component:
+    """The entry of a registered component (KeyError naming the registered types if absent)."""
+    try:
+        return _ENTRIES[kind][type]
+    except KeyError:
+        raise KeyError(f"no {kind} named {type!r} is registered; registered: {types(kind)}") from None
+
+
+def types(kind: str) -> tuple[str, ...]:
+    """Registered type names of a kind, in registration order."""
+    return tuple(_ENTRIES[kind])
+
+
+def components(kind: str) -> tuple[Component, ...]:
+    """Registered entries of a kind, in registration order."""
+    return tuple(_ENTRIES[kind].values())
+
+
+def version() -> int:
+    """A counter that grows with every registration (schemas built from the registry cache on it)."""
+    return _version
+
+
+__all__ = ["KINDS", "Component", "components", "get", "register", "types", "unregister", "version"]

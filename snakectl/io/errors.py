@@ -1,0 +1,90 @@
+"""Errors that reach the user as one paragraph and exit status 2, never as a traceback."""
+
+from __future__ import annotations
+
+import difflib
+
+from pydantic import ValidationError
+
+
+class ScenarioError(Exception):
+    """A scenario that cannot be run as written.
+
+    Parameters
+    ----------
+    path : str
+        The scenario file.
+    key : str or None
+        Dotted key path inside the file (``"controller.k_g"``), or None for the whole file.
+    problem : str
+        What is wrong.
+    fix : str
+        What to do about it.
+    """
+
+    def __init__(self, path: str, key: str | None, problem: str, fix: str):
+        self.path = str(path)
+        self.key = key
+        self.problem = problem
+        self.fix = fix
+        super().__init__(self.message)
+
+    @property
+    def message(self) -> str:
+        """The one paragraph the user reads: file, key, problem, fix."""
+        where = f"{self.path}" + (f", key '{self.key}'" if self.key else "")
+        return f"error in {where}: {self.problem} Fix: {self.fix}"
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+_FIXES = {
+    "extra_forbidden": "remove the key or correct its spelling (scenarios/README.md lists every key).",
+    "missing": "add the key (scenarios/README.md documents it).",
+}
+
+
+def format_validation(path: str, err: ValidationError) -> ScenarioError:
+    """The first problem of a pydantic validation error as a :class:`ScenarioError`.
+
+    An unknown key is reported before a missing one (a typo explains both); a misspelt key gets
+    the closest allowed key as a suggestion.
+    """
+    from snakectl.io.schema import key_of, model_at
+
+    errors = err.errors()
+    errors.sort(key=lambda e: {"extra_forbidden": 0, "missing": 2}.get(e["type"], 1))
+    first = errors[0]
+    key = key_of(first["loc"]) or None
+    typ = first["type"]
+    msg = first["msg"].removeprefix("Value error, ")
+    fix = _FIXES.get(typ, "give a value of the documented type and range (scenarios/README.md).")
+    if typ == "extra_forbidden":
+        problem = "this key is not part of the scenario schema."
+        holder = model_at(first["loc"])
+        allowed = list(holder.model_fields) if holder is not None else []
+        close = difflib.get_close_matches(str(first["loc"][-1]), allowed, n=1)
+        if close:
+            fix = (
+                f"did you mean '{close[0]}'? Otherwise remove the key (scenarios/README.md lists every key)."
+            )
+    elif typ == "missing":
+        problem = "this required key is missing."
+    elif typ == "union_tag_invalid":
+        ctx = first.get("ctx", {})
+        problem = f"type {ctx.get('tag')!r} is not one of {ctx.get('expected_tags')}."
+        fix = "set 'type' to one of those (scenarios/README.md)."
+        key = (key + ".type") if key else "type"
+    else:
+        got = first.get("input")
+        problem = f"{msg} (got {_short(got)})." if not isinstance(got, dict | list) else f"{msg}."
+    more = len(errors) - 1
+    if more:
+        fix += f" {more} more problem(s) in this file will be reported once this one is fixed."
+    return ScenarioError(path, key, problem, fix)
+
+
+__all__ = ["ScenarioError", "format_validation"]

@@ -1,0 +1,146 @@
+"""The paper's figures, drawn from a run: Fig. 2 (||z||), Fig. 3 (paths) and Fig. 4 (shape).
+
+Figures are drawn from recorded samples only; nothing here computes control or physics beyond
+placing the snake's parts from (g, phi) with :func:`snakectl.kinematics.snake.segment_poses`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from snakectl.kinematics.snake import segment_poses
+from snakectl.plants.base import Geometry
+
+_DPI = 130
+
+
+def _breaklines(ax, breakpoints):
+    for tb in breakpoints:
+        ax.axvline(tb, color="0.85", lw=0.8, zorder=0)
+
+
+def figure_z_norm(t, z_norm, breakpoints, path: Path) -> Path:
+    """Fig. 2: ||z|| against time, on a linear and on a log axis."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for ax in (a1, a2):
+        _breaklines(ax, breakpoints)
+        ax.plot(t, z_norm, color="C0", lw=1.0)
+        ax.grid(alpha=0.3)
+    a1.set_ylabel("||z||")
+    a2.set_yscale("log")
+    a2.set_ylabel("||z|| (log)")
+    a2.set_xlabel("t (s)")
+    a1.set_title("Fig. 2 - norm of the tracking error z = (z_g, z_eta)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return path
+
+
+def _draw_snake(ax, g, phi, gamma, color, geometry: Geometry):
+    sp = segment_poses(g, phi, gamma, geometry.link_length)
+    line = sp.polyline()
+    ax.plot(line[:, 0], line[:, 1], "-", color=color, lw=2.0, solid_capstyle="round")
+    ax.plot([sp.joint1[0], sp.joint2[0]], [sp.joint1[1], sp.joint2[1]], "o", color=color, ms=3)
+    for centre, heading in (
+        (sp.tail_axle, sp.heading_tail),
+        (sp.p_c, sp.heading_mid),
+        (sp.head_axle, sp.heading_head),
+    ):
+        n = np.array([-np.sin(heading), np.cos(heading)]) * (0.5 * geometry.track)
+        a, b = centre - n, centre + n
+        ax.plot([a[0], b[0]], [a[1], b[1]], "-", color="k", lw=1.0)
+        ax.plot([a[0], b[0]], [a[1], b[1]], "s", color="k", ms=2.5)
+
+
+def _draw_frame(ax, g, color, scale=0.35):
+    c, s = np.cos(g[2]), np.sin(g[2])
+    ax.annotate(
+        "",
+        xy=(g[0] + scale * c, g[1] + scale * s),
+        xytext=(g[0], g[1]),
+        arrowprops={"arrowstyle": "->", "color": color, "lw": 1.2},
+    )
+    ax.annotate(
+        "",
+        xy=(g[0] - scale * s, g[1] + scale * c),
+        xytext=(g[0], g[1]),
+        arrowprops={"arrowstyle": "->", "color": color, "lw": 0.8, "alpha": 0.6},
+    )
+
+
+def figure_paths(
+    t, g, g_r, phi, gamma, path: Path, every_s: float = 10.0, geometry: Geometry | None = None
+) -> Path:
+    """Fig. 3: reference and robot x-y paths, with the snake and g_r drawn every 10 s."""
+    geometry = Geometry() if geometry is None else geometry
+    fig, ax = plt.subplots(figsize=(8, 7))
+    ax.plot(g_r[:, 0], g_r[:, 1], ":", color="C3", lw=1.5, label="reference origin (x_r, y_r)")
+    ax.plot(g[:, 0], g[:, 1], "--", color="C0", lw=1.0, label="robot P_c (x, y)")
+    snaps = np.arange(0.0, t[-1] + 1e-9, every_s)
+    cmap = plt.get_cmap("viridis")
+    for i, ts in enumerate(snaps):
+        k = int(np.argmin(np.abs(t - ts)))
+        col = cmap(i / max(1, len(snaps) - 1))
+        _draw_snake(ax, g[k], phi[k], gamma, col, geometry)
+        _draw_frame(ax, g_r[k], "C3")
+        ax.annotate(
+            f"{ts:.0f} s", g_r[k, :2], textcoords="offset points", xytext=(6, 6), fontsize=8, color="C3"
+        )
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(f"Fig. 3 - paths; snake and reference frame every {every_s:g} s")
+    fig.tight_layout()
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return path
+
+
+def figure_shape(t, phi, phi_r, breakpoints, path: Path) -> Path:
+    """Fig. 4: reference and actual joint angles against time."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    _breaklines(ax, breakpoints)
+    ax.plot(t, phi[:, 0], color="C0", lw=0.8, label="phi_1")
+    ax.plot(t, phi[:, 1], color="C1", lw=0.8, label="phi_2")
+    ax.plot(t, phi_r[:, 0], color="C0", lw=2.0, ls="--", label="phi_r1")
+    ax.plot(t, phi_r[:, 1], color="C1", lw=2.0, ls="--", label="phi_r2")
+    for y in (np.pi, -np.pi):
+        ax.axhline(y, color="r", lw=0.8, ls=":")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("rad")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8, ncol=4)
+    ax.set_title("Fig. 4 - shape angles phi (oscillating) and phi_r (piecewise smooth); +-pi dotted")
+    fig.tight_layout()
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return path
+
+
+def write_figures(result, gamma: float, geometry: Geometry, breakpoints, out: Path) -> list[str]:
+    """The paper's figures of a run into the folder ``out``; returns the file names written.
+
+    Fig. 2 needs the tracking error z, so a controller without one (an open-loop gait) gets
+    Figs. 3 and 4 only.
+    """
+    files = []
+    if result.has("z"):
+        figure_z_norm(result.t, result.z_norm, breakpoints, out / "fig2_z_norm.png")
+        files.append("fig2_z_norm.png")
+    figure_paths(
+        result.t, result.g, result.ref.g_r, result.phi, gamma, out / "fig3_paths.png", geometry=geometry
+    )
+    figure_shape(result.t, result.phi, result.ref.phi_r, breakpoints, out / "fig4_shape.png")
+    return [*files, "fig3_paths.png", "fig4_shape.png"]
+
+
+__all__ = ["figure_paths", "figure_shape", "figure_z_norm", "write_figures"]

@@ -1,0 +1,57 @@
+"""Compilation settings shared by every numerical kernel of the package.
+
+The controller has to run in microseconds per evaluation, which rules out plain numpy on 3x3
+and 5x5 matrices (call overhead dominates). Every kernel is therefore compiled with numba in
+nopython mode and cached on disk, so only the first import on a machine pays the compilation.
+Set ``NUMBA_DISABLE_JIT=1`` to run the kernels as plain Python: they are written so that both
+modes give the same numbers.
+
+numba invalidates a cached kernel only when *its own* source file changes, not when a kernel
+it calls (in another module) does, so a stale cache could run old code. The cache therefore
+lives in a folder named after a hash of all of the package's sources
+(``$XDG_CACHE_HOME/snakectl/numba-<hash>``), unless ``NUMBA_CACHE_DIR`` is set.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numba
+
+
+def _source_hash() -> str:
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parents[1]  # the package, every layer
+    for p in sorted(root.rglob("*.py")):
+        h.update(str(p.relative_to(root)).encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _cache_dir() -> str:
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return str(Path(base) / "snakectl" / f"numba-{_source_hash()}")
+
+
+if not numba.config.CACHE_DIR:
+    numba.config.CACHE_DIR = _cache_dir()
+
+#: Decorator for the package's kernels: nopython, cached, no fast-math (results must match
+#: plain IEEE arithmetic so that runs are reproducible across machines).
+jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
+
+
+def jit_signature(signature):
+    """:data:`jit` with an explicit signature, compiled (or loaded from the cache) at import.
+
+    A kernel compiled for one signature can be handed to another kernel as a first-class
+    function (``numba.types.FunctionType(signature)``): the receiving kernel is compiled once
+    for every such function and cached, where a kernel taking a dispatcher argument would be
+    specialised, and compiled again, in every process.
+    """
+    return numba.njit(signature, cache=True, nogil=True, fastmath=False, error_model="numpy")
+
+
+__all__ = ["jit", "jit_signature"]

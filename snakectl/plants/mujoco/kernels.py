@@ -1,0 +1,249 @@
+"""Compiled inner loops of the MuJoCo plant.
+
+A Python loop around ``mujoco.mj_step`` spends more time in the interpreter (command filter,
+logging, checks, the controller call) than MuJoCo spends on this small model (about 10 us a
+step). These kernels run the per-step work in nopython mode and call MuJoCo's C ``mj_step``
+through ctypes on the raw model/data pointers; the arrays they touch are numpy views of the
+same MjData, so Python and the kernels see one state. They call a ctypes function, so numba
+cannot cache them on disk: they compile once per process (about a second).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import math
+import os
+
+import mujoco
+import numba
+
+from snakectl.control.base import CMD
+from snakectl.kinematics.snake import near_singular
+from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT
+
+
+def _load_mj_step():
+    folder = os.path.dirname(mujoco.__file__)
+    cands = sorted(
+        glob.glob(os.path.join(folder, "libmujoco*.so*"))
+        + glob.glob(os.path.join(folder, "libmujoco*.dylib"))
+        + glob.glob(os.path.join(folder, "mujoco*.dll"))
+    )
+    if not cands:
+        raise ImportError(f"the MuJoCo shared library was not found in {folder}")
+    lib = ctypes.CDLL(cands[0])
+    fn = lib.mj_step
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    fn.restype = None
+    return fn
+
+
+MJ_STEP = _load_mj_step()
+
+# integer layout (iv)
+I_ROOT, I_Q1, I_Q2, I_D1, I_D2, I_A1, I_A2 = 0, 1, 2, 3, 4, 5, 6
+I_FZ = 7  # 6 entries: sensordata index of each wheel's contact force z
+I_UP = 13  # 3 entries: sensordata index of each segment's up-axis z component
+I_STRIDE, I_SOFF = 16, 17
+N_IV = 18
+# float parameters (fv)
+F_DU, F_HOLD, F_H, F_LIFT, F_UPCOS, F_GAMMA = 0, 1, 2, 3, 4, 5
+N_FV = 6
+# mutable state (st)
+S_U1, S_U2, S_R1, S_R2, S_THETA, S_STEPS, S_ROW = 0, 1, 2, 3, 4, 5, 6
+N_ST = 7
+
+# slip-log row (see MujocoPlant.layout): time, pose, shape, rates, actuator ctrl and force,
+# then the sensor vector
+L_T, L_G, L_PHI, L_PHI_DOT, L_CTRL, L_FORCE, L_SENSORS = 0, 1, 4, 6, 8, 10, 12
+#: (name, width) of the leading columns of a slip-log row, in the order of the L_* offsets.
+LOG_HEAD = (("t", 1), ("g", 3), ("phi", 2), ("phi_dot", 2), ("ctrl", 2), ("act_force", 2))
+
+# status codes of the kernels
+OK, TIPPED, NON_FINITE, LOG_FULL, NEAR_SINGULAR = 0, 1, 2, 3, 4
+
+_nj = numba.njit(cache=False, nogil=True)
+
+
+@numba.njit(cache=True, nogil=True)
+def yaw(qpos, iv):
+    """The yaw of the mid body (rad, in (-pi, pi]) from the free joint's quaternion (w, x, y, z)."""
+    a = iv[I_ROOT] + 3
+    w, x, y, z = qpos[a], qpos[a + 1], qpos[a + 2], qpos[a + 3]
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+@numba.njit(cache=True, nogil=True)
+def read_theta(qpos, iv, st, gamma):
+    """The heading of R_c from the free joint's quaternion, unwrapped against st[S_THETA]."""
+    th = yaw(qpos, iv) + gamma
+    d = th - st[S_THETA] + math.pi
+    d = d - 2.0 * math.pi * math.floor(d / (2.0 * math.pi)) - math.pi
+    st[S_THETA] += d
+    return st[S_THETA]
+
+
+@numba.njit(cache=True, nogil=True)
+def observe(qpos, qvel, iv, st, gamma, out):
+    """Write the measurement (g, phi, phi_dot) into out."""
+    r = iv[I_ROOT]
+    out[M_G] = qpos[r]
+    out[M_G + 1] = qpos[r + 1]
+    out[M_G + 2] = read_theta(qpos, iv, st, gamma)
+    out[M_PHI] = qpos[iv[I_Q1]]
+    out[M_PHI + 1] = qpos[iv[I_Q2]]
+    out[M_PHI_DOT] = qvel[iv[I_D1]]
+    out[M_PHI_DOT + 1] = qvel[iv[I_D2]]
+
+
+@numba.njit(cache=True, nogil=True)
+def log_row(row, h, qpos, qvel, ctrl, act_force, sensordata, iv, st, gamma):
+    """Write one slip-log row (layout LOG_HEAD, then the sensor vector)."""
+    r = iv[I_ROOT]
+    row[L_T] = st[S_STEPS] * h
+    row[L_G] = qpos[r]
+    row[L_G + 1] = qpos[r + 1]
+    row[L_G + 2] = read_theta(qpos, iv, st, gamma)
+    row[L_PHI] = qpos[iv[I_Q1]]
+    row[L_PHI + 1] = qpos[iv[I_Q2]]
+    row[L_PHI_DOT] = qvel[iv[I_D1]]
+    row[L_PHI_DOT + 1] = qvel[iv[I_D2]]
+    row[L_CTRL] = ctrl[iv[I_A1]]
+    row[L_CTRL + 1] = ctrl[iv[I_A2]]
+    row[L_FORCE] = act_force[iv[I_A1]]
+    row[L_FORCE + 1] = act_force[iv[I_A2]]
+    s0 = iv[I_SOFF]
+    for i in range(sensordata.shape[0]):
+        row[s0 + i] = sensordata[i]
+
+
+@_nj
+def physics_steps(n, u1, u2, ma, da, qpos, qvel, ctrl, act_force, sensordata, iv, fv, st, lifted, block):
+    """Hold the command (u1, u2) rad/s for n physics steps; returns (steps done, status)."""
+    du, kh, h = fv[F_DU], fv[F_HOLD], fv[F_H]
+    thr, upcos, gamma = fv[F_LIFT], fv[F_UPCOS], fv[F_GAMMA]
+    stride = iv[I_STRIDE]
+    a1, a2, q1, q2 = iv[I_A1], iv[I_A2], iv[I_Q1], iv[I_Q2]
+    cap = block.shape[0]
+    for i in range(n):
+        v1 = st[S_U1] + min(du, max(-du, u1 - st[S_U1]))
+        v2 = st[S_U2] + min(du, max(-du, u2 - st[S_U2]))
+        st[S_U1] = v1
+        st[S_U2] = v2
+        ctrl[a1] = v1 + kh * (st[S_R1] - qpos[q1])
+        ctrl[a2] = v2 + kh * (st[S_R2] - qpos[q2])
+        st[S_R1] += v1 * h
+        st[S_R2] += v2 * h
+        MJ_STEP(ma, da)
+        for j in range(6):
+            if sensordata[iv[I_FZ + j]] > -thr:
+                lifted[j] += 1
+        st[S_STEPS] += 1.0
+        for j in range(3):
+            if sensordata[iv[I_UP + j]] < upcos:
+                return i + 1, TIPPED
+        if not (
+            math.isfinite(qpos[q1]) and math.isfinite(qpos[iv[I_ROOT]]) and math.isfinite(qvel[iv[I_D1]])
+        ):
+            return i + 1, NON_FINITE
+        if int(st[S_STEPS]) % stride == 0:
+            row = int(st[S_ROW]) % cap
+            log_row(block[row], h, qpos, qvel, ctrl, act_force, sensordata, iv, st, gamma)
+            st[S_ROW] += 1.0
+            if row == cap - 1:
+                return i + 1, LOG_FULL
+    return n, OK
+
+
+@_nj
+def controlled_chunk(
+    step,
+    params,
+    cstate,
+    k0,
+    k1,
+    n_sub,
+    ma,
+    da,
+    qpos,
+    qvel,
+    ctrl,
+    act_force,
+    sensordata,
+    iv,
+    fv,
+    st,
+    lifted,
+    block,
+    T,
+    G,
+    V,
+    E,
+    ED,
+    dt,
+    margin,
+    state_out,
+    ctrl_out,
+    meas,
+    out,
+    pending,
+):
+    """The zero-order-hold loop (:func:`snakectl.sim.zoh.run_zoh`) for control instants
+    k0 .. k1-1, compiled: a controller kernel ``step`` (the ``step`` of a
+    :class:`~snakectl.control.base.CompiledController`, with its ``params`` and ``cstate``)
+    and the physics. ``pending[0]`` holds physics steps still owed by the last instant (after a
+    LOG_FULL return). Returns (next instant, status)."""
+    n = state_out.shape[0]
+    for k in range(k0, k1):
+        if pending[0] > 0:
+            done, code = physics_steps(
+                int(pending[0]),
+                ctrl_out[k - 1, CMD],
+                ctrl_out[k - 1, CMD + 1],
+                ma,
+                da,
+                qpos,
+                qvel,
+                ctrl,
+                act_force,
+                sensordata,
+                iv,
+                fv,
+                st,
+                lifted,
+                block,
+            )
+            pending[0] -= done
+            if code != OK:
+                return k, code
+        observe(qpos, qvel, iv, st, fv[F_GAMMA], meas)
+        state_out[k, :] = meas
+        if near_singular(meas[M_PHI], meas[M_PHI + 1], margin):
+            return k, NEAR_SINGULAR
+        step(T[k], meas, G[k], V[k], E[k], ED[k], params, cstate, dt, out)
+        ctrl_out[k, :] = out
+        if not (math.isfinite(out[CMD]) and math.isfinite(out[CMD + 1])):
+            return k, NON_FINITE
+        if k + 1 < n:
+            done, code = physics_steps(
+                n_sub,
+                out[CMD],
+                out[CMD + 1],
+                ma,
+                da,
+                qpos,
+                qvel,
+                ctrl,
+                act_force,
+                sensordata,
+                iv,
+                fv,
+                st,
+                lifted,
+                block,
+            )
+            if code != OK:
+                pending[0] = n_sub - done
+                return k + 1, code
+    return k1, OK

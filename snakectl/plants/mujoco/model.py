@@ -1,0 +1,434 @@
+"""The MuJoCo model of the snake: configuration, MJCF editing, compilation, named addresses.
+
+``models/scene.xml`` (which includes ``models/snake.xml``) holds the model at the default
+configuration. :func:`build_mjcf` loads it with ``dm_control.mjcf`` and edits its elements to a
+:class:`~snakectl.plants.mujoco.spec.MujocoPlantSpec` (geometry, masses, contact, solver options,
+actuators) and gamma* (the frame R_c);
+the XML is never copied or templated. :func:`build_model` compiles the result, and
+:func:`snake_index` collects every address a caller needs (qpos/dof addresses, ids, sensor
+addresses) so that nobody does index arithmetic by hand.
+
+Frames and signs are those of :mod:`snakectl.kinematics.snake`: the body ``mid`` carries the free
+joint ``root`` and has its origin at P_c (the mid-axle centre) with x the mid-segment heading;
+the joints sit at (+L, 0, 0) and (-L, 0, 0) of it; hinge ``phi1`` (axis +z) carries the head and
+hinge ``phi2`` (axis -z) the tail, so head yaw = mid yaw + phi1 and tail yaw = mid yaw - phi2.
+The site ``r_c`` is the frame R_c: at the origin of ``mid``, turned by gamma* about z.
+
+Contact sensors (one per wheel, ``contact_wheel_<segment>_<side>``, 4 numbers each) hold
+``found`` (the number of matching wheel-floor contacts, 0 when the wheel is in the air) and then
+the net contact force of ``reduce="netforce"``, which MuJoCo expresses in the *world* frame with
+the normal pointing from the wheel to the floor: it is the force the wheel exerts on the floor,
+so the wheel's normal load is minus its z component (:func:`wheel_loads`).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+with warnings.catch_warnings():
+    # dm_control probes an OpenGL backend at import; without a display glfw warns. Models are
+    # compiled headless here, rendering is not used.
+    warnings.filterwarnings("ignore", module="glfw")
+    from dm_control import mjcf
+
+from snakectl.plants.mujoco.spec import LINK_RADIUS, WHEEL_WIDTH, MujocoPlantSpec
+
+#: Folder of the MJCF files.
+MODELS_DIR = Path(__file__).resolve().parents[3] / "models"
+#: The scene: robot (snake.xml, included), floor, light, camera, contact sensors.
+SCENE_PATH = MODELS_DIR / "scene.xml"
+
+#: The three segments, tail to head.
+SEGMENTS = ("tail", "mid", "head")
+#: The six wheels in the fixed order of every per-wheel array of :class:`SnakeIndex`.
+WHEELS = ("tail_left", "tail_right", "mid_left", "mid_right", "head_left", "head_right")
+
+#: Default gamma*, rad: places the site r_c (the frame R_c) on the mid body.
+GAMMA = math.pi / 3
+_NOSE_HALF = 0.06  # m, half-length of the box marking the head's front (visual)
+_CONTACT_DIM = 4  # found, force (3)
+
+
+def _yaw_quat(yaw: float) -> np.ndarray:
+    """Unit quaternion (w, x, y, z), MuJoCo's order, of a rotation by yaw (rad) about z."""
+    return Rotation.from_euler("z", yaw).as_quat(scalar_first=True)
+
+
+def _rod_inertia(mass: float, length: float) -> list[float]:
+    """Principal inertia (kg m^2) of a solid rod along x, radius LINK_RADIUS."""
+    r2 = LINK_RADIUS**2
+    transverse = mass * (3.0 * r2 + length**2) / 12.0
+    return [0.5 * mass * r2, transverse, transverse]
+
+
+def _disk_inertia(mass: float, radius: float) -> list[float]:
+    """Principal inertia (kg m^2) of a solid disk with its axis along y, width WHEEL_WIDTH."""
+    transverse = mass * (3.0 * radius**2 + WHEEL_WIDTH**2) / 12.0
+    return [transverse, 0.5 * mass * radius**2, transverse]
+
+
+def _find(root: mjcf.RootElement, namespace: str, name: str):
+    element = root.find(namespace, name)
+    if element is None:
+        raise KeyError(f"{SCENE_PATH.name} has no {namespace} named {name!r}")
+    return element
+
+
+def build_mjcf(cfg: MujocoPlantSpec | None = None, gamma: float = GAMMA) -> mjcf.RootElement:
+    """Load ``models/scene.xml`` and edit it to a configuration.
+
+    Parameters
+    ----------
+    cfg : MujocoPlantSpec, optional
+        The configuration; the defaults when omitted.
+    gamma : float
+        gamma*, rad: the angle of the site r_c (the frame R_c) from the mid-segment heading.
+
+    Returns
+    -------
+    dm_control.mjcf.RootElement
+        The scene with the robot, edited in place of the file's values; names are not prefixed.
+    """
+    cfg = MujocoPlantSpec() if cfg is None else cfg
+    L = float(cfg.link_length)
+    r = float(cfg.wheel_radius)
+    half_track = 0.5 * float(cfg.track)
+    root = mjcf.from_path(str(SCENE_PATH))
+
+    # Solver options.
+    root.option.timestep = cfg.timestep
+    root.option.integrator = cfg.integrator
+    root.option.cone = cfg.cone
+
+    # Contact: the wheel class and the floor get the same friction and solref (MuJoCo takes the
+    # larger friction and mixes the solrefs of the two geoms).
+    friction = [cfg.friction, cfg.torsional_friction, cfg.rolling_friction]
+    solref = list(cfg.solref)
+    wheel_class = _find(root, "default", "wheel_collision")
+    wheel_class.geom.size = [r]
+    wheel_class.geom.friction = friction
+    wheel_class.geom.solref = solref
+    floor = _find(root, "geom", "floor")
+    floor.friction = friction
+    floor.solref = solref
+
+    # Segments: mid at height r with its joints at +-L; head and tail bodies at the joints.
+    axle_x = {"tail": -L, "mid": 0.0, "head": L}
+    link_com = {"tail": -0.5 * L, "mid": 0.0, "head": 0.5 * L}
+    link_len = {"tail": L, "mid": 2.0 * L, "head": L}
+    _find(root, "body", "mid").pos = [0.0, 0.0, r]
+    _find(root, "body", "head").pos = [L, 0.0, 0.0]
+    _find(root, "body", "tail").pos = [-L, 0.0, 0.0]
+    _find(root, "site", "joint1").pos = [L, 0.0, 0.0]
+    _find(root, "site", "joint2").pos = [-L, 0.0, 0.0]
+    _find(root, "site", "r_c").quat = _yaw_quat(gamma)
+    _find(root, "geom", "mid_link").fromto = [-L, 0.0, 0.0, L, 0.0, 0.0]
+    _find(root, "geom", "head_link").fromto = [0.0, 0.0, 0.0, L, 0.0, 0.0]
+    _find(root, "geom", "tail_link").fromto = [0.0, 0.0, 0.0, -L, 0.0, 0.0]
+    _find(root, "geom", "head_nose").pos = [L + _NOSE_HALF, 0.0, 0.0]
+    axle_half = half_track - 0.5 * WHEEL_WIDTH
+    for seg in SEGMENTS:
+        ax = axle_x[seg]
+        body = _find(root, "body", seg)
+        body.inertial.pos = [link_com[seg], 0.0, 0.0]
+        body.inertial.mass = cfg.segment_mass
+        body.inertial.diaginertia = _rod_inertia(cfg.segment_mass, link_len[seg])
+        _find(root, "site", f"axle_{seg}").pos = [ax, 0.0, 0.0]
+        _find(root, "geom", f"{seg}_axle").fromto = [ax, -axle_half, 0.0, ax, axle_half, 0.0]
+    for wheel in WHEELS:
+        seg, side = wheel.split("_")
+        body = _find(root, "body", f"wheel_{wheel}")
+        body.pos = [axle_x[seg], half_track if side == "left" else -half_track, 0.0]
+        body.inertial.mass = cfg.wheel_mass
+        body.inertial.diaginertia = _disk_inertia(cfg.wheel_mass, r)
+        _find(root, "geom", f"wheel_{wheel}_visual").size = [r, 0.5 * WHEEL_WIDTH]
+
+    # Joint-rate servos.
+    for name in ("phi1", "phi2"):
+        act = _find(root, "actuator", name)
+        act.kv = cfg.kv
+        act.ctrlrange = [-cfg.ctrl_limit, cfg.ctrl_limit]
+        act.forcerange = [-cfg.force_limit, cfg.force_limit]
+
+    # Keyframe "home": R_c at the origin, nominal stance (2 gamma, -2 gamma), wheels at zero.
+    qpos = []
+    for joint in root.find_all("joint"):
+        if joint.tag == "freejoint":
+            qpos.extend([0.0, 0.0, r, *_yaw_quat(-gamma)])
+        elif joint.name == "phi1":
+            qpos.append(2.0 * gamma)
+        elif joint.name == "phi2":
+            qpos.append(-2.0 * gamma)
+        else:
+            qpos.append(0.0)
+    _find(root, "key", "home").qpos = qpos
+
+    # Viewer framing scales with the snake.
+    root.statistic.extent = 2.5 * L
+    _find(root, "camera", "track").pos = [0.0, -5.0 * L, 4.0 * L]
+    return root
+
+
+def build_model(cfg: MujocoPlantSpec | None = None, edit=None, gamma: float = GAMMA) -> mujoco.MjModel:
+    """Compile the scene for a configuration.
+
+    Parameters
+    ----------
+    cfg : MujocoPlantSpec, optional
+        The configuration; the defaults when omitted.
+    edit : callable, optional
+        Called as ``edit(root)`` on the mjcf tree before compilation (e.g. to add sensors).
+    gamma : float
+        gamma*, rad.
+
+    Returns
+    -------
+    mujoco.MjModel
+        With the names of the XML files (``phi1``, ``r_c``, ``wheel_mid_left``, ...).
+    """
+    root = build_mjcf(cfg, gamma)
+    if edit is not None:
+        edit(root)
+    return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+
+
+def _ids(model: mujoco.MjModel, obj: mujoco.mjtObj, names) -> np.ndarray:
+    out = []
+    for name in names:
+        i = mujoco.mj_name2id(model, obj, name)
+        if i < 0:
+            raise KeyError(f"the model has no {obj.name[6:].lower()} named {name!r}")
+        out.append(i)
+    arr = np.array(out, dtype=np.intp)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class SnakeIndex:
+    """Named addresses into a compiled snake model. Per-wheel arrays follow :data:`WHEELS`.
+
+    Attributes
+    ----------
+    root_qpos : int
+        qpos address of the free joint ``root``: 7 numbers, position (m, world) then
+        orientation quaternion (w, x, y, z) of the mid body.
+    root_dof : int
+        dof address of ``root``: 6 numbers, linear velocity (m/s, world frame) then angular
+        velocity (rad/s, mid body frame).
+    phi_qpos, phi_dof : ndarray, shape (2,)
+        qpos and dof addresses of ``phi1`` and ``phi2`` (rad, rad/s).
+    phi_actuator : ndarray, shape (2,)
+        Actuator ids of the servos ``phi1`` and ``phi2`` (ctrl in rad/s).
+    wheel_body, wheel_geom : ndarray, shape (6,)
+        Body ids and collision-geom ids of the wheels.
+    wheel_qpos, wheel_dof : ndarray, shape (6,)
+        qpos and dof addresses of the wheel hinges.
+    wheel_contact_adr : ndarray, shape (6,)
+        sensordata address of each wheel's contact sensor (``contact_dim`` numbers: found,
+        then the force of the wheel on the floor, N, world frame).
+    contact_dim : int
+        Numbers per contact sensor (4).
+    segment_body : ndarray, shape (3,)
+        Body ids of tail, mid, head.
+    mid_body, head_body, tail_body : int
+        The same ids by name.
+    r_c_site : int
+        Site id of the frame R_c.
+    axle_site : ndarray, shape (3,)
+        Site ids of the axle centres of tail, mid, head.
+    joint_site : ndarray, shape (2,)
+        Site ids of the joints J1, J2.
+    floor_geom : int
+        Geom id of the floor.
+    gamma : float
+        gamma* of the model's r_c site, rad.
+    segments, wheels : tuple of str
+        :data:`SEGMENTS` and :data:`WHEELS`.
+    """
+
+    root_qpos: int
+    root_dof: int
+    phi_qpos: np.ndarray
+    phi_dof: np.ndarray
+    phi_actuator: np.ndarray
+    wheel_body: np.ndarray
+    wheel_geom: np.ndarray
+    wheel_qpos: np.ndarray
+    wheel_dof: np.ndarray
+    wheel_contact_adr: np.ndarray
+    contact_dim: int
+    segment_body: np.ndarray
+    mid_body: int
+    head_body: int
+    tail_body: int
+    r_c_site: int
+    axle_site: np.ndarray
+    joint_site: np.ndarray
+    floor_geom: int
+    gamma: float
+    segments: tuple[str, ...] = field(default=SEGMENTS)
+    wheels: tuple[str, ...] = field(default=WHEELS)
+
+
+def snake_index(model: mujoco.MjModel) -> SnakeIndex:
+    """Collect the named addresses of a compiled snake model.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        A model from :func:`build_model` or ``models/scene.xml``.
+
+    Returns
+    -------
+    SnakeIndex
+
+    Raises
+    ------
+    KeyError
+        If a named element is missing.
+    """
+    J, B, G, S, A, Se = (
+        mujoco.mjtObj.mjOBJ_JOINT,
+        mujoco.mjtObj.mjOBJ_BODY,
+        mujoco.mjtObj.mjOBJ_GEOM,
+        mujoco.mjtObj.mjOBJ_SITE,
+        mujoco.mjtObj.mjOBJ_ACTUATOR,
+        mujoco.mjtObj.mjOBJ_SENSOR,
+    )
+    root = int(_ids(model, J, ["root"])[0])
+    phi = _ids(model, J, ["phi1", "phi2"])
+    wheel_joint = _ids(model, J, [f"wheel_{w}" for w in WHEELS])
+    sensors = _ids(model, Se, [f"contact_wheel_{w}" for w in WHEELS])
+    if np.any(model.sensor_dim[sensors] != _CONTACT_DIM):
+        raise KeyError(f"the wheel contact sensors must report {_CONTACT_DIM} numbers (found force)")
+    segment_body = _ids(model, B, SEGMENTS)
+    r_c = int(_ids(model, S, ["r_c"])[0])
+    q = model.site_quat[r_c]
+
+    def ro(a):
+        a = np.asarray(a, dtype=np.intp)
+        a.setflags(write=False)
+        return a
+
+    return SnakeIndex(
+        root_qpos=int(model.jnt_qposadr[root]),
+        root_dof=int(model.jnt_dofadr[root]),
+        phi_qpos=ro(model.jnt_qposadr[phi]),
+        phi_dof=ro(model.jnt_dofadr[phi]),
+        phi_actuator=_ids(model, A, ["phi1", "phi2"]),
+        wheel_body=_ids(model, B, [f"wheel_{w}" for w in WHEELS]),
+        wheel_geom=_ids(model, G, [f"wheel_{w}_collision" for w in WHEELS]),
+        wheel_qpos=ro(model.jnt_qposadr[wheel_joint]),
+        wheel_dof=ro(model.jnt_dofadr[wheel_joint]),
+        wheel_contact_adr=ro(model.sensor_adr[sensors]),
+        contact_dim=_CONTACT_DIM,
+        segment_body=segment_body,
+        tail_body=int(segment_body[0]),
+        mid_body=int(segment_body[1]),
+        head_body=int(segment_body[2]),
+        r_c_site=r_c,
+        axle_site=_ids(model, S, [f"axle_{s}" for s in SEGMENTS]),
+        joint_site=_ids(model, S, ["joint1", "joint2"]),
+        floor_geom=int(_ids(model, G, ["floor"])[0]),
+        gamma=2.0 * math.atan2(float(q[3]), float(q[0])),
+    )
+
+
+def settle_pose(model, data, index: SnakeIndex, g, phi, gamma: float | None = None) -> None:
+    """Place the snake with R_c at g and shape phi, at rest, on the floor; then ``mj_forward``.
+
+    The mid body goes to P_c = (x, y) at the model's axle height (its qpos0 height, the wheel
+    radius) with yaw theta - gamma; the hinges get phi, the wheel hinges zero, and every
+    velocity is zeroed.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    data : mujoco.MjData
+        Written in place.
+    index : SnakeIndex
+        From :func:`snake_index` of ``model``.
+    g : array_like, shape (3,)
+        Pose of R_c (x m, y m, theta rad).
+    phi : array_like, shape (2,)
+        Joint angles (phi1, phi2), rad.
+    gamma : float, optional
+        gamma*, rad; by default the model's own (``index.gamma``).
+    """
+    gamma = index.gamma if gamma is None else float(gamma)
+    x, y, theta = (float(v) for v in g)
+    a = index.root_qpos
+    data.qpos[a : a + 3] = (x, y, model.qpos0[a + 2])
+    data.qpos[a + 3 : a + 7] = _yaw_quat(theta - gamma)
+    data.qpos[index.phi_qpos] = np.asarray(phi, dtype=float)
+    data.qpos[index.wheel_qpos] = 0.0
+    data.qvel[:] = 0.0
+    if model.na:
+        data.act[:] = 0.0
+    mujoco.mj_forward(model, data)
+
+
+def rc_pose(data, index: SnakeIndex) -> np.ndarray:
+    """The planar pose of the site r_c, i.e. the measured g.
+
+    Parameters
+    ----------
+    data : mujoco.MjData
+        After ``mj_forward`` or ``mj_step`` (site poses are from the last kinematics pass).
+    index : SnakeIndex
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        (x m, y m, theta rad), theta in (-pi, pi].
+    """
+    pos = data.site_xpos[index.r_c_site]
+    mat = data.site_xmat[index.r_c_site]
+    return np.array([pos[0], pos[1], math.atan2(mat[3], mat[0])])
+
+
+def wheel_loads(data, index: SnakeIndex) -> tuple[np.ndarray, np.ndarray]:
+    """Contact flags and normal loads of the six wheels from their contact sensors.
+
+    Parameters
+    ----------
+    data : mujoco.MjData
+        After ``mj_step`` or ``mj_forward`` (the sensors are evaluated at the acceleration stage).
+    index : SnakeIndex
+
+    Returns
+    -------
+    found : ndarray of bool, shape (6,)
+        Whether each wheel touches the floor.
+    normal : ndarray, shape (6,)
+        Normal load of each wheel, N (>= 0), in the order of :data:`WHEELS`.
+    """
+    adr = index.wheel_contact_adr
+    found = data.sensordata[adr] > 0.0
+    # netforce: world frame, force of the wheel on the floor, so the load is -f_z.
+    normal = -data.sensordata[adr + 3]
+    return found, normal
+
+
+__all__ = [
+    "GAMMA",
+    "MODELS_DIR",
+    "SCENE_PATH",
+    "SEGMENTS",
+    "WHEELS",
+    "SnakeIndex",
+    "build_mjcf",
+    "build_model",
+    "rc_pose",
+    "settle_pose",
+    "snake_index",
+    "wheel_loads",
+]

@@ -1,0 +1,374 @@
+"""The MuJoCo plant: the snake on soft frictional contact, behind the plant interface.
+
+MuJoCo has no non-holonomic constraint: rolling without side slip comes only from frictional
+contact of the wheels, so slip is always present and this plant measures it. Besides stepping
+the physics, it keeps a *slip log*: at ``slip_rate_hz`` (default: every physics step) one row of
+time, pose, shape, joint rates, actuator forces and the sensor vector, from which
+:mod:`snakectl.analysis.slip` computes the non-slip validation. The velocity sensors it adds to the
+model (wheel and axle frame velocities, axle directions) are computed by MuJoCo inside
+``mj_step``, so the logging costs one copy per row.
+
+Readings come from qpos/qvel (not from the one-step-stale poses ``xpos``/``xmat``): the pose of
+R_c is the free joint's position (the mid-segment frame origin is P_c) and its yaw plus gamma*,
+unwrapped to a continuous angle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from snakectl.control.base import CompiledController
+from snakectl.core.stop import Stop, StopReason, near_singular_stop, non_finite_stop
+from snakectl.plants.base import M_PHI, STATE_SIZE, Geometry, PlantError
+from snakectl.plants.mujoco import kernels as K
+from snakectl.plants.mujoco.model import GAMMA, SEGMENTS, WHEELS, build_model, settle_pose, snake_index
+from snakectl.plants.mujoco.spec import LINK_RADIUS, WHEEL_WIDTH, MujocoPlantSpec, physics_substeps
+
+#: Rows per block of the slip log (it grows block by block).
+_BLOCK = 8192
+#: Control instants per call of the compiled loop (it returns to Python between chunks for the
+#: progress bar, MuJoCo's warnings and Ctrl-C).
+_CHUNK = 4000
+
+
+def _add_slip_sensors(root) -> None:
+    """Velocity and direction sensors for the slip analysis, added through mjcf."""
+    for w in WHEELS:
+        body = root.find("body", f"wheel_{w}")
+        root.sensor.add("framelinvel", name=f"slip_linvel_wheel_{w}", objtype="xbody", objname=body)
+        root.sensor.add("frameangvel", name=f"slip_angvel_wheel_{w}", objtype="xbody", objname=body)
+        root.sensor.add("frameyaxis", name=f"slip_axis_wheel_{w}", objtype="xbody", objname=body)
+    for seg in SEGMENTS:
+        site = root.find("site", f"axle_{seg}")
+        body = root.find("body", seg)
+        root.sensor.add("framelinvel", name=f"slip_linvel_axle_{seg}", objtype="site", objname=site)
+        root.sensor.add("frameyaxis", name=f"slip_lateral_{seg}", objtype="xbody", objname=body)
+        root.sensor.add("framezaxis", name=f"slip_up_{seg}", objtype="xbody", objname=body)
+    root.sensor.add("frameangvel", name="slip_angvel_mid", objtype="xbody", objname=root.find("body", "mid"))
+
+
+@dataclass(frozen=True)
+class SensorLayout:
+    """Where each quantity sits in a slip-log row (column slices).
+
+    Attributes
+    ----------
+    columns : dict of str to slice
+        Sensor columns describe the state at the start of the physics step that ended at
+        ``t`` (MuJoCo evaluates sensors before integrating); ``g``, ``phi``, ``phi_dot`` are
+        read from qpos/qvel after it.
+        ``t``, ``g`` (3), ``phi`` (2), ``phi_dot`` (2), ``ctrl`` (2), ``act_force`` (2), then per
+        wheel ``contact_<w>`` (found, then the net force of the wheel on the floor in world
+        axes, N: the load is minus its z component), ``linvel_<w>``,
+        ``angvel_<w>``, ``axis_<w>`` (3 each), per segment ``linvel_axle_<s>``,
+        ``lateral_<s>``, ``up_<s>`` (3 each), and ``angvel_mid`` (3).
+    width : int
+    """
+
+    columns: dict
+    width: int
+
+
+class MujocoPlant:
+    """The snake in MuJoCo, driven through its two joint-velocity actuators.
+
+    Parameters
+    ----------
+    spec : MujocoPlantSpec, optional
+        Validated settings; the defaults when omitted.
+    gamma : float
+        gamma*, rad: places R_c (the site r_c) on the mid body.
+    """
+
+    name = "mujoco"
+
+    def __init__(self, spec: MujocoPlantSpec | None = None, gamma: float = GAMMA):
+        self.spec = MujocoPlantSpec() if spec is None else spec
+        self.model = build_model(self.spec, edit=_add_slip_sensors, gamma=gamma)
+        self.data = mujoco.MjData(self.model)
+        self.index = snake_index(self.model)
+        self.gamma = float(gamma)
+        self.timestep = float(self.model.opt.timestep)
+        self._sensor = self._sensor_slices()
+        self.layout = self._make_layout()
+        rate = self.spec.slip_rate_hz
+        self._log_stride = 1 if rate is None else max(1, round(1.0 / (rate * self.timestep)))
+        self._blocks: list[np.ndarray] = []
+        self.time = 0.0
+        self._up_cos = math.cos(self.spec.tilt_limit_rad)
+        #: a wheel carrying less than 1 % of its static share of the weight counts as lifted off
+        self._lift_threshold = 0.01 * self.weight_n / 6.0
+        self._out = None
+        self._refs = None
+        self.geometry = Geometry(
+            link_length=self.spec.link_length,
+            wheel_radius=self.spec.wheel_radius,
+            wheel_width=WHEEL_WIDTH,
+            track=self.spec.track,
+            link_radius=LINK_RADIUS,
+        )
+
+    @property
+    def weight_n(self) -> float:
+        """The snake's weight, N."""
+        return float(np.sum(self.model.body_mass)) * float(np.linalg.norm(self.model.opt.gravity))
+
+    # -- layout -------------------------------------------------------------------------------
+    def _sensor_slices(self) -> dict:
+        out = {}
+        for i in range(self.model.nsensor):
+            name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_SENSOR, i)
+            adr, dim = int(self.model.sensor_adr[i]), int(self.model.sensor_dim[i])
+            out[name] = slice(adr, adr + dim)
+        return out
+
+    def _make_layout(self) -> SensorLayout:
+        cols = {}
+        i = 0
+        for name, n in K.LOG_HEAD:
+            cols[name] = slice(i, i + n)
+            i += n
+        self._sensor_offset = i
+        for name, sl in self._sensor.items():
+            key = name.removeprefix("slip_").replace("contact_wheel_", "contact_").replace("_wheel_", "_")
+            cols[key] = slice(i + sl.start, i + sl.stop)
+        width = i + self.model.nsensordata
+        return SensorLayout(columns=cols, width=width)
+
+    # -- the plant interface --------------------------------------------------------------------
+    def reset(self, g0, phi0) -> None:
+        m, d, ix = self.model, self.data, self.index
+        mujoco.mj_resetData(m, d)
+        settle_pose(m, d, ix, np.asarray(g0, float), np.asarray(phi0, float), self.gamma)
+        d.ctrl[:] = 0.0
+        for _ in range(round(self.spec.settle_s / self.timestep)):
+            mujoco.mj_step(m, d)
+        self._check_warnings("settling")
+        d.time = 0.0
+        self.time = 0.0
+        col = self.layout.columns
+        iv = np.zeros(K.N_IV, dtype=np.int64)
+        iv[K.I_ROOT] = ix.root_qpos
+        iv[K.I_Q1], iv[K.I_Q2] = ix.phi_qpos
+        iv[K.I_D1], iv[K.I_D2] = ix.phi_dof
+        iv[K.I_A1], iv[K.I_A2] = ix.phi_actuator
+        iv[K.I_FZ : K.I_FZ + 6] = np.asarray(ix.wheel_contact_adr) + 3
+        for j, seg in enumerate(SEGMENTS):
+            iv[K.I_UP + j] = col[f"up_{seg}"].start + 2 - self._sensor_offset
+        iv[K.I_STRIDE] = self._log_stride
+        iv[K.I_SOFF] = self._sensor_offset
+        slew = self.spec.slew_limit
+        fv = np.zeros(K.N_FV)
+        fv[K.F_DU] = np.inf if slew is None else slew * self.timestep
+        fv[K.F_HOLD] = self.spec.hold_gain
+        fv[K.F_H] = self.timestep
+        fv[K.F_LIFT] = self._lift_threshold
+        fv[K.F_UPCOS] = self._up_cos
+        fv[K.F_GAMMA] = self.gamma
+        st = np.zeros(K.N_ST)
+        st[K.S_THETA] = K.yaw(d.qpos, iv) + self.gamma
+        # the compiled loop's own buffers: the measurement, the controller's output, and the
+        # physics steps an instant still owes after a chunk returned to grow the slip log
+        self._meas = np.empty(STATE_SIZE)
+        self._pending = np.zeros(1, dtype=np.int64)
+        st[K.S_R1], st[K.S_R2] = d.qpos[ix.phi_qpos[0]], d.qpos[ix.phi_qpos[1]]
+        self._iv, self._fv, self._st = iv, fv, st
+        self._lifted = np.zeros(6, dtype=np.int64)
+        self._blocks = [np.empty((_BLOCK, self.layout.width))]
+        self._blocks[0][0] = self.snapshot_row()
+        st[K.S_ROW] = 1.0
+
+    def observe(self, out) -> None:
+        K.observe(self.data.qpos, self.data.qvel, self._iv, self._st, self.gamma, out)
+
+    @property
+    def _steps(self) -> int:
+        return int(self._st[K.S_STEPS])
+
+    def _physics(self, n, u1, u2):
+        """Run n physics steps holding (u1, u2), growing the slip log as needed."""
+        d = self.data
+        left = n
+        while left > 0:
+            done, code = K.physics_steps(
+                left,
+                u1,
+                u2,
+                self.model._address,
+                d._address,
+                d.qpos,
+                d.qvel,
+                d.ctrl,
+                d.actuator_force,
+                d.sensordata,
+                self._iv,
+                self._fv,
+                self._st,
+                self._lifted,
+                self._blocks[-1],
+            )
+            left -= done
+            if code == K.LOG_FULL:
+                self._blocks.append(np.empty((_BLOCK, self.layout.width)))
+                continue
+            if code != K.OK:
+                self._raise(code)
+        self.time = self._steps * self.timestep
+
+    def step(self, phi_dot_cmd, dt) -> None:
+        n = physics_substeps(dt, self.timestep)
+        self._physics(n, float(phi_dot_cmd[0]), float(phi_dot_cmd[1]))
+        self._check_warnings(f"t = {self.time:.4f} s")
+
+    def run_compiled(self, controller: CompiledController, ref, dt, margin, k, state_out, ctrl_out):
+        """Run the zero-order-hold loop from control instant k, compiled, for up to a chunk of
+        instants: controller and physics in one kernel.
+
+        The same order of operations, and the same numbers, as the Python loop of
+        :func:`snakectl.sim.zoh.run_zoh` over :meth:`observe` and :meth:`step`.
+
+        Parameters
+        ----------
+        controller : CompiledController
+        ref : ReferenceSamples
+            The reference on the control instants.
+        dt : float
+            Control period, s.
+        margin : float
+            ``stop.singular_margin``, rad.
+        k : int
+            First instant to run.
+        state_out : ndarray, shape (n, STATE_SIZE)
+            Measurements per instant, written.
+        ctrl_out : ndarray, shape (n, controller output width)
+            Controller outputs per instant, written.
+
+        Returns
+        -------
+        k_next : int
+            The instants recorded so far (the next one to run).
+        stop : Stop or None
+            Why the run ended, or None to go on (the run is complete when k_next == n).
+        """
+        n = ref.t.size
+        k1 = min(n, k + _CHUNK)
+        if self._refs is None or self._refs[0] is not ref:
+            arrays = (ref.t, ref.g_r, ref.v_r, ref.eta_r, ref.eta_r_dot)
+            self._refs = (ref, *(np.ascontiguousarray(a) for a in arrays))
+        _, T, G, V, E, ED = self._refs
+        if self._out is None or self._out.size != ctrl_out.shape[1]:
+            self._out = np.empty(ctrl_out.shape[1])
+        d = self.data
+        k_new, code = K.controlled_chunk(
+            controller.step,
+            controller.params,
+            controller.state,
+            k,
+            k1,
+            physics_substeps(dt, self.timestep),
+            self.model._address,
+            d._address,
+            d.qpos,
+            d.qvel,
+            d.ctrl,
+            d.actuator_force,
+            d.sensordata,
+            self._iv,
+            self._fv,
+            self._st,
+            self._lifted,
+            self._blocks[-1],
+            T,
+            G,
+            V,
+            E,
+            ED,
+            dt,
+            margin,
+            state_out,
+            ctrl_out,
+            self._meas,
+            self._out,
+            self._pending,
+        )
+        self.time = self._steps * self.timestep
+        if code == K.LOG_FULL:
+            self._blocks.append(np.empty((_BLOCK, self.layout.width)))
+        elif code == K.NEAR_SINGULAR:
+            return k_new, near_singular_stop(
+                state_out[k_new, M_PHI], state_out[k_new, M_PHI + 1], margin, float(ref.t[k_new])
+            )
+        elif code == K.NON_FINITE and k_new < n and not np.all(np.isfinite(ctrl_out[k_new])):
+            return k_new, non_finite_stop(float(ref.t[k_new]))
+        elif code != K.OK:
+            try:
+                self._raise(code)
+            except PlantError as exc:
+                return k_new, Stop(exc.reason, str(exc))
+        try:
+            self._check_warnings(f"t <= {self.time:.4f} s")
+        except PlantError as exc:
+            return k_new, Stop(exc.reason, str(exc))
+        return k_new, None
+
+    def _raise(self, code):
+        self.time = self._steps * self.timestep
+        if code == K.TIPPED:
+            d = self.data
+            tilts = [
+                math.degrees(math.acos(max(-1.0, min(1.0, d.sensordata[self._iv[K.I_UP + j]]))))
+                for j in range(3)
+            ]
+            j = int(np.argmax(tilts))
+            raise PlantError(
+                StopReason.TIPPED_OVER,
+                f"the {SEGMENTS[j]} segment tilted by {tilts[j]:.1f} degrees at t = {self.time:.4f} s "
+                "(the wheels lifted off: the motion asks more of friction than it gives)",
+            )
+        if code == K.NON_FINITE:
+            raise PlantError(
+                StopReason.PHYSICS_UNSTABLE, f"MuJoCo's simulation became non-finite at t = {self.time:.4f} s"
+            )
+        raise PlantError(StopReason.PHYSICS_UNSTABLE, f"unexpected status {code} at t = {self.time:.4f} s")
+
+    # -- diagnostics ----------------------------------------------------------------------------
+    def _check_warnings(self, when: str) -> None:
+        for i in range(int(mujoco.mjtWarning.mjNWARNING)):
+            if self.data.warning[i].number:
+                name = mujoco.mjtWarning(i).name
+                raise PlantError(StopReason.MUJOCO_WARNING, f"MuJoCo warned {name} at {when}")
+
+    def snapshot_row(self) -> np.ndarray:
+        """A slip-log row of the current MjData (e.g. after an ``mj_forward`` on a set state)."""
+        d = self.data
+        row = np.empty(self.layout.width)
+        K.log_row(
+            row,
+            self.timestep,
+            d.qpos,
+            d.qvel,
+            d.ctrl,
+            d.actuator_force,
+            d.sensordata,
+            self._iv,
+            self._st,
+            self.gamma,
+        )
+        return row
+
+    def liftoff_fraction(self) -> np.ndarray:
+        """Share of the physics steps since t = 0 at which each wheel was lifted off (order WHEELS)."""
+        return self._lifted / max(1, self._steps)
+
+    def slip_log(self) -> np.ndarray:
+        """The slip log so far, shape (rows, layout.width) (layout: :attr:`layout`)."""
+        rows = int(self._st[K.S_ROW])
+        full = np.concatenate(self._blocks, axis=0) if len(self._blocks) > 1 else self._blocks[0]
+        return full[:rows]
+
+
+__all__ = ["MujocoPlant", "SensorLayout"]

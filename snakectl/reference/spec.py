@@ -1,0 +1,66 @@
+"""Settings of the reference motion: what a scenario's ``reference:`` holds (the table rows;
+the generators are in :mod:`snakectl.reference.generators`)."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import Field
+
+from snakectl.core.spec import PositiveFloat, Spec, Vec3
+from snakectl.reference.table import Reference, Segment
+
+
+class RowSpec(Spec):
+    """One row of the reference table: v_r(t) = v + dv_dt (t - t0) on [t0, t1)."""
+
+    t0: Annotated[float, Field(ge=0.0)]
+    """Row start, s (the previous row's ``t1``; the first row starts at 0)."""
+    t1: Annotated[float, Field(gt=0.0)]
+    """Row end, s (> ``t0``); the row holds on [t0, t1)."""
+    v: Vec3
+    """v_r at t0, ``[m/s, m/s, rad/s]``."""
+    dv_dt: Vec3 = [0.0, 0.0, 0.0]
+    """Slope of v_r over the row, ``[m/s^2, m/s^2, rad/s^2]``: v_r(t) = v + dv_dt (t - t0)."""
+
+
+class ReferenceSpecBase(Spec):
+    """The reference motion: a table of rows, or a named generator (the scenario schema adds the
+    ``generator`` field, a union of the registered generators)."""
+
+    beta: PositiveFloat = 0.01
+    """Regularisation of theta_r_dot / v_r1 in (36), (m/s)^2."""
+    g0: Vec3 = [0.0, 0.0, 0.0]
+    """g_r(0): x m, y m, theta rad."""
+    table: Annotated[list[RowSpec], Field(min_length=1)] | None = None
+    """Rows ``{t0, t1, v, dv_dt}``, contiguous from t = 0 and covering ``duration``; one of ``table`` and
+    ``generator``.
+    """
+
+    @property
+    def rows(self) -> list[RowSpec]:
+        """The table, given or generated."""
+        if self.table is not None:
+            return self.table
+        return [RowSpec(**r) for r in self.generator.rows()]
+
+    def build(self, gamma: float, time_scale: float = 1.0) -> Reference:
+        """The reference on the run's time axis: times x s, velocities / s, slopes / s^2 and
+        beta / s^2, which traces the same path as the unscaled one.
+
+        Parameters
+        ----------
+        gamma : float
+            gamma*, rad.
+        time_scale : float
+            The slow-down s >= 1.
+        """
+        s = time_scale
+        segs = [
+            Segment(row.t0 * s, row.t1 * s, tuple(v / s for v in row.v), tuple(a / s**2 for a in row.dv_dt))
+            for row in self.rows
+        ]
+        return Reference(segs, gamma, self.beta / s**2, self.g0)
+
+
+__all__ = ["ReferenceSpecBase", "RowSpec"]

@@ -1,0 +1,203 @@
+"""The continuous-time closed loop on the exact kinematic model: the paper's own setting.
+
+Theorem 1 is a statement about the continuous-time feedback. A controller that offers a
+:class:`~snakectl.control.base.ContinuousForm` gives the closed loop as one ODE on
+``x = (g, phi, controller state)``; this module integrates it by classical RK4 with the
+controller evaluated at each stage (the reference is sampled at the stage times), followed by
+the controller's projection of its state back onto its manifold (a projection method keeps
+RK4's order). Unlike the zero-order-hold loop of :mod:`snakectl.sim.zoh`, whose command is
+frozen over a period, this reproduces the continuous-time decay rates k_g and k_eta to the
+integrator's accuracy.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from numba import types
+
+from snakectl.control.base import CMD, CONTINUOUS_PROJECT, CONTINUOUS_RHS, ContinuousForm
+from snakectl.core.stop import StopReason
+from snakectl.kinematics.snake import det_A_phi, near_singular
+from snakectl.lie.jit import jit_signature
+from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE
+from snakectl.plants.kinematic import DET_FLOOR
+from snakectl.reference.table import Reference
+from snakectl.sim.result import RunResult
+from snakectl.sim.stop import Stop, StopSpec, interrupted_stop
+
+_OK, _NEAR_SINGULAR, _NON_FINITE = 0, 1, 2
+#: Steps per call of the compiled kernel (the loop returns to Python between chunks for the
+#: progress bar and Ctrl-C).
+_CHUNK = 2000
+#: Where the plant's part sits in the closed-loop state x = (g, phi, controller state).
+_X_G, _X_PHI, _X_CTRL = 0, 3, 5
+
+
+_VEC = types.float64[::1]
+_MAT = types.float64[:, ::1]
+_CHUNK_SIGNATURE = types.UniTuple(types.int64, 2)(
+    types.FunctionType(CONTINUOUS_RHS),
+    types.FunctionType(CONTINUOUS_PROJECT),
+    _VEC,
+    types.int64,
+    types.int64,
+    types.float64,
+    *([_MAT] * 8),
+    _VEC,
+    types.float64,
+    _MAT,
+    _MAT,
+)
+
+
+@jit_signature(_CHUNK_SIGNATURE)
+def _run_chunk(rhs, project, X, k0, k1, dt, G, V, E, ED, GL, VL, EL, EDL, cp, margin, state_out, ctrl_out):
+    """RK4 steps k0 .. k1-1; returns (samples fully recorded so far, status).
+
+    Reference arrays: (G, V, E, ED) on the half-step grid (index 2k = t_k, right limits) and
+    (GL, VL, EL, EDL) on the step grid as left limits, for the last stage of each step.
+    """
+    nx = X.shape[0]
+    out = np.empty(ctrl_out.shape[1])
+    tmp = np.empty(ctrl_out.shape[1])
+    k1v = np.empty(nx)
+    k2v = np.empty(nx)
+    k3v = np.empty(nx)
+    k4v = np.empty(nx)
+    Xs = np.empty(nx)
+    n = state_out.shape[0]
+    for k in range(k0, k1):
+        state_out[k, M_G : M_G + 3] = X[_X_G : _X_G + 3]
+        state_out[k, M_PHI : M_PHI + 2] = X[_X_PHI : _X_PHI + 2]
+        if near_singular(X[_X_PHI], X[_X_PHI + 1], margin):
+            state_out[k, M_PHI_DOT : M_PHI_DOT + 2] = np.nan
+            return k, _NEAR_SINGULAR
+        j = 2 * k
+        rhs(X, G[j], V[j], E[j], ED[j], cp, out, k1v)
+        state_out[k, M_PHI_DOT] = out[CMD]
+        state_out[k, M_PHI_DOT + 1] = out[CMD + 1]
+        ctrl_out[k, :] = out
+        if not np.all(np.isfinite(out)):
+            return k, _NON_FINITE
+        if k + 1 >= n:
+            return k + 1, _OK
+        Xs[:] = X + 0.5 * dt * k1v
+        rhs(Xs, G[j + 1], V[j + 1], E[j + 1], ED[j + 1], cp, tmp, k2v)
+        Xs[:] = X + 0.5 * dt * k2v
+        rhs(Xs, G[j + 1], V[j + 1], E[j + 1], ED[j + 1], cp, tmp, k3v)
+        Xs[:] = X + dt * k3v
+        if abs(det_A_phi(Xs[_X_PHI : _X_PHI + 2])) < DET_FLOOR:
+            return k + 1, _NEAR_SINGULAR
+        rhs(Xs, GL[k + 1], VL[k + 1], EL[k + 1], EDL[k + 1], cp, tmp, k4v)
+        X[:] = X + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        project(X)
+        if not np.all(np.isfinite(X)):
+            return k + 1, _NON_FINITE
+    return k1, _OK
+
+
+def run_continuous(
+    reference: Reference,
+    form: ContinuousForm,
+    signals,
+    g0,
+    phi0,
+    dt: float,
+    n_steps: int,
+    stop: StopSpec | None = None,
+    progress=None,
+) -> RunResult:
+    """Integrate the continuous-time closed loop with RK4 at step dt.
+
+    Parameters
+    ----------
+    reference : Reference
+    form : ContinuousForm
+        The controller's closed loop (``controller.continuous()`` after ``reset``).
+    signals : Signals
+        The controller's output layout.
+    g0 : array_like, shape (3,)
+        Initial pose of R_c (m, m, rad).
+    phi0 : array_like, shape (2,)
+        Initial joint angles, rad.
+    dt : float
+        Integration step, s.
+    n_steps : int
+        Number of samples (t = 0 .. (n_steps - 1) dt).
+    stop : StopSpec, optional
+    progress : callable, optional
+        ``progress(k, n)`` after each chunk.
+
+    Returns
+    -------
+    RunResult
+        ``state[:, phi_dot]`` holds the instantaneous joint rate A_phi(phi) v; ``controller_ns``
+        holds, per sample, the chunk's wall time divided by its four law evaluations per step.
+    """
+    stop = StopSpec() if stop is None else stop
+    th = np.arange(2 * n_steps - 1) * (0.5 * dt)
+    rh = reference.sample(th)
+    G = np.ascontiguousarray(rh.g_r)
+    V = np.ascontiguousarray(rh.v_r)
+    E = np.ascontiguousarray(rh.eta_r)
+    ED = np.ascontiguousarray(rh.eta_r_dot)
+    rl = reference.sample(np.arange(n_steps) * dt, limit="left")
+    GL, VL, EL, EDL = (np.ascontiguousarray(a) for a in (rl.g_r, rl.v_r, rl.eta_r, rl.eta_r_dot))
+    X = np.concatenate([np.asarray(g0, float), np.asarray(phi0, float), form.state])
+    state = np.full((n_steps, STATE_SIZE), np.nan)
+    ctrl = np.full((n_steps, signals.size), np.nan)
+    tns = np.zeros(n_steps, dtype=np.int64)
+    margin = stop.singular_margin
+    why = None
+    k = 0
+    wall0 = time.perf_counter()
+    try:
+        while k < n_steps:
+            k1 = min(n_steps, k + _CHUNK)
+            c0 = time.perf_counter_ns()
+            k_new, code = _run_chunk(
+                form.rhs,
+                form.project,
+                X,
+                k,
+                k1,
+                dt,
+                G,
+                V,
+                E,
+                ED,
+                GL,
+                VL,
+                EL,
+                EDL,
+                form.params,
+                margin,
+                state,
+                ctrl,
+            )
+            per = (time.perf_counter_ns() - c0) / max(1, 4 * (k_new - k))
+            tns[k:k_new] = int(per)
+            k = k_new
+            if progress is not None:
+                progress(k, n_steps)
+            if code == _NEAR_SINGULAR:
+                why = Stop(
+                    StopReason.NEAR_SINGULAR_SHAPE,
+                    f"the shape came within {margin} rad of a singularity at t = {k * dt:.4f} s",
+                )
+                break
+            if code == _NON_FINITE:
+                why = Stop(StopReason.NON_FINITE, f"the closed loop became non-finite at t = {k * dt:.4f} s")
+                break
+            if k1 == n_steps and k_new == n_steps:
+                break
+    except KeyboardInterrupt:
+        why = interrupted_stop(k * dt)
+    wall = time.perf_counter() - wall0
+    rs = rh.take(slice(0, 2 * n_steps, 2))  # the step grid
+    return RunResult.from_buffers(rs, state, ctrl, signals, tns, k, why, wall)
+
+
+__all__ = ["run_continuous"]

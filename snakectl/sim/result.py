@@ -1,0 +1,118 @@
+"""What a run produced: every control sample of the measurement, the controller's output and
+the reference, and how the run ended."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from snakectl.control.base import Signals
+from snakectl.core.stop import Stop, StopReason
+from snakectl.plants.base import STATE
+from snakectl.reference.table import ReferenceSamples
+
+
+@dataclass
+class RunResult:
+    """Everything a run produced, at the control rate.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Control instants, s.
+    state : ndarray, shape (n, STATE_SIZE)
+        Plant measurements at t (layout :data:`snakectl.plants.base.STATE`).
+    ctrl : ndarray, shape (n, signals.size)
+        Controller outputs at t (layout ``signals``: the command, then the diagnostics).
+    signals : Signals
+        The controller's output layout.
+    ref : ReferenceSamples
+        Reference at t.
+    controller_ns : ndarray, shape (n,)
+        Wall time of each controller evaluation, ns.
+    completed : bool
+        True if the loop reached the scenario's duration.
+    stop_reason : StopReason or None
+        Machine-readable cause when not completed.
+    stop_message : str or None
+        Human-readable cause.
+    wall_s : float
+        Wall time of the loop, s.
+    """
+
+    t: np.ndarray
+    state: np.ndarray
+    ctrl: np.ndarray
+    signals: Signals
+    ref: ReferenceSamples
+    controller_ns: np.ndarray
+    completed: bool
+    stop_reason: StopReason | None
+    stop_message: str | None
+    wall_s: float
+
+    @classmethod
+    def from_buffers(
+        cls, ref: ReferenceSamples, state, ctrl, signals, controller_ns, m: int, stop: Stop | None, wall_s
+    ) -> RunResult:
+        """The first m samples of a loop's buffers (at least one), stopped by ``stop`` if not None."""
+        m = max(1, min(m, ref.t.size))
+        return cls(
+            t=ref.t[:m],
+            state=state[:m],
+            ctrl=ctrl[:m],
+            signals=signals,
+            ref=ref.take(slice(m)),
+            controller_ns=controller_ns[:m],
+            completed=stop is None,
+            stop_reason=None if stop is None else stop.reason,
+            stop_message=None if stop is None else stop.message,
+            wall_s=wall_s,
+        )
+
+    def has(self, name: str) -> bool:
+        """Whether the controller outputs a signal of this name."""
+        return name in self.signals
+
+    def signal(self, name: str) -> np.ndarray:
+        """A named block of the controller outputs, shape (n, k)."""
+        return self.ctrl[:, self.signals.slice(name)]
+
+    def diagnostics(self) -> dict[str, np.ndarray]:
+        """Every block of the controller outputs by name."""
+        return {name: self.signal(name) for name in self.signals.names}
+
+    @property
+    def command(self) -> np.ndarray:
+        """The joint-rate command, shape (n, 2), rad/s."""
+        return self.signal("phi_dot_cmd")
+
+    @property
+    def z(self) -> np.ndarray | None:
+        """(z_g, z_eta), shape (n, 5), for a controller with a tracking error z; else None."""
+        return self.signal("z") if self.has("z") else None
+
+    @property
+    def z_norm(self) -> np.ndarray | None:
+        """||z||, shape (n,), or None."""
+        z = self.z
+        return None if z is None else np.linalg.norm(z, axis=1)
+
+    @property
+    def g(self) -> np.ndarray:
+        """Pose of R_c, shape (n, 3) (m, m, rad)."""
+        return self.state[:, STATE.slice("g")]
+
+    @property
+    def phi(self) -> np.ndarray:
+        """Joint angles, shape (n, 2), rad."""
+        return self.state[:, STATE.slice("phi")]
+
+    @property
+    def phi_dot(self) -> np.ndarray:
+        """Measured joint rates, shape (n, 2), rad/s."""
+        return self.state[:, STATE.slice("phi_dot")]
+
+
+__all__ = ["RunResult"]

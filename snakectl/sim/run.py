@@ -1,0 +1,94 @@
+"""One entry to the loops: a reset plant, a controller and a reference in, a run out."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snakectl.control.base import Controller, Observation
+from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Plant
+from snakectl.reference.table import Reference
+from snakectl.sim.continuous import run_continuous
+from snakectl.sim.result import RunResult
+from snakectl.sim.stop import StopSpec
+from snakectl.sim.zoh import run_zoh
+
+#: ``zoh``: the command held over each control period; ``continuous``: the closed loop as one
+#: ODE integrated by RK4 (a controller with a continuous form, on the kinematic model).
+CONTROL_MODES = ("zoh", "continuous")
+
+
+def initial_observation(plant: Plant, reference: Reference) -> tuple[Observation, np.ndarray]:
+    """The observation at t = 0 of a reset plant (a MuJoCo snake has settled on its wheels and
+    may have moved a little), and the raw measurement."""
+    meas = np.empty(STATE_SIZE)
+    plant.observe(meas)
+    r0 = reference.sample(np.zeros(1))
+    obs = Observation(
+        0.0,
+        meas[M_G : M_G + 3].copy(),
+        meas[M_PHI : M_PHI + 2].copy(),
+        meas[M_PHI_DOT : M_PHI_DOT + 2].copy(),
+        r0.g_r[0],
+        r0.v_r[0],
+        r0.eta_r[0],
+        r0.eta_r_dot[0],
+    )
+    return obs, meas
+
+
+def simulate(
+    plant: Plant,
+    controller: Controller,
+    reference: Reference,
+    dt: float,
+    n_steps: int,
+    mode: str = "zoh",
+    stop: StopSpec | None = None,
+    progress=None,
+    compiled: bool = True,
+) -> tuple[RunResult, dict]:
+    """Reset the controller on the plant's state at t = 0 and run the loop.
+
+    Parameters
+    ----------
+    plant : Plant
+        Already reset (:meth:`~snakectl.plants.base.Plant.reset`).
+    controller : Controller
+        Not yet reset: its state is initialised here from the first observation.
+    reference : Reference
+    dt : float
+        Control period (``zoh``) or RK4 step (``continuous``), s.
+    n_steps : int
+        Control instants, t = 0 .. (n_steps - 1) dt.
+    mode : {"zoh", "continuous"}
+    stop : StopSpec, optional
+    progress : callable, optional
+        ``progress(k, n)``.
+    compiled : bool
+        ``zoh``: use the plant's compiled loop when plant and controller offer one (the same
+        numbers as the Python loop, faster).
+
+    Returns
+    -------
+    result : RunResult
+    initial : dict
+        The initial state (``g0``, ``phi0``) and what the controller's reset reported.
+    """
+    if mode not in CONTROL_MODES:
+        raise ValueError(f"mode must be one of {CONTROL_MODES}, got {mode!r}")
+    obs, _ = initial_observation(plant, reference)
+    initial = {"g0": obs.g.tolist(), "phi0": obs.phi.tolist(), **controller.reset(obs)}
+    if mode == "continuous":
+        form = controller.continuous()
+        if form is None:
+            raise ValueError(f"the {controller.name} controller has no continuous-time form")
+        result = run_continuous(
+            reference, form, controller.signals, obs.g, obs.phi, dt, n_steps, stop=stop, progress=progress
+        )
+    else:
+        samples = reference.sample(np.arange(n_steps) * dt)
+        result = run_zoh(plant, controller, samples, dt, stop=stop, progress=progress, compiled=compiled)
+    return result, initial
+
+
+__all__ = ["CONTROL_MODES", "initial_observation", "simulate"]

@@ -1,0 +1,37 @@
+"""Shared fixtures and markers.
+
+* ``rng``: a numpy generator seeded from the test's own id, so that every test draws the same
+  numbers on every run, whatever else runs before it.
+* ``ROOT``, ``SCENARIOS``: the repository root and its shipped scenarios.
+* marker ``slow``: a test that runs whole scenarios or waits for subprocesses (minutes); CI runs
+  every test, ``-m "not slow"`` gives a quick pass while working.
+"""
+
+from __future__ import annotations
+
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "slow: runs whole scenarios or subprocesses (deselect with -m 'not slow')"
+    )
+
+
+@pytest.fixture
+def rng(request) -> np.random.Generator:
+    """A generator seeded from the test's node id (deterministic, independent of test order)."""
+    return np.random.default_rng(zlib.crc32(request.node.nodeid.encode()))
+
+
+@pytest.fixture(scope="session")
+def root() -> Path:
+    """The repository root."""
+    return ROOT
