@@ -9,6 +9,8 @@
 
 from __future__ import annotations
 
+import os
+import sys
 import zlib
 from pathlib import Path
 
@@ -17,6 +19,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
+#: The rerun command-line tool of this environment.
+RERUN = str(Path(sys.executable).with_name("rerun"))
+#: The environment for the rerun binary: its analytics off (the binary reads CI, not
+#: RERUN_ANALYTICS), so that a test run contacts no address.
+RERUN_ENV = dict(os.environ, CI="1", RERUN_ANALYTICS="0")
 
 
 def pytest_configure(config):

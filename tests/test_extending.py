@@ -11,10 +11,11 @@ from typing import Literal
 import numpy as np
 import pytest
 import yaml
-from conftest import ROOT
 
 import snakectl
 from snakectl.cli import main as snakectl_main
+
+from conftest import ROOT
 
 TARGET = [2.3, -1.9]
 

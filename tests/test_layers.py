@@ -9,6 +9,7 @@ own layer and from lower ones only. The order is the one of the README's layout 
 import ast
 
 import pytest
+
 from conftest import ROOT
 
 PACKAGE = ROOT / "snakectl"

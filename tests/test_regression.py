@@ -2,7 +2,6 @@
 package was last restructured, and writes a valid, readable recording."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -11,14 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun.chunk as rrc
-from conftest import ROOT, SCENARIOS
 
 from snakectl.analysis.checks import check_expectations
 from snakectl.io.loading import load_scenario
 from snakectl.io.run import run_scenario
 
-RERUN = str(Path(sys.executable).with_name("rerun"))
-ENV = dict(os.environ, RERUN_ANALYTICS="0")
+from conftest import RERUN, RERUN_ENV, ROOT, SCENARIOS
+
+ENV = RERUN_ENV
 #: Per scenario, the summary's numbers (completed, stop, initial state, metrics, margins) as the
 #: commit before the restructuring into layers computed them; refactors must keep them bit for
 #: bit. (Recorded on x86_64 with the pinned kernels; a deliberate change of behaviour records

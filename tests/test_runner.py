@@ -11,6 +11,8 @@ import yaml
 from snakectl.io.loading import load_scenario
 from snakectl.io.run import run_scenario
 
+from conftest import RERUN, RERUN_ENV
+
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_section5.yaml"
 
@@ -98,8 +100,10 @@ def test_a_stopped_run_keeps_a_valid_recording(tmp_path):
         capture_output=True,
         text=True,
     )
-    rerun = str(Path(sys.executable).with_name("rerun"))
     res = subprocess.run(
-        [rerun, "rrd", "verify", str(tmp_path / "r" / "recording.rrd")], capture_output=True, text=True
+        [RERUN, "rrd", "verify", str(tmp_path / "r" / "recording.rrd")],
+        capture_output=True,
+        text=True,
+        env=RERUN_ENV,
     )
     assert res.returncode == 0, res.stdout + res.stderr

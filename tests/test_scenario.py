@@ -4,12 +4,13 @@ import re
 import typing
 
 import pytest
-from conftest import ROOT, SCENARIOS
 from pydantic import BaseModel
 
 from snakectl.io import schema_doc
 from snakectl.io.loading import load_scenario
 from snakectl.io.schema import scenario_model
+
+from conftest import ROOT, SCENARIOS
 
 
 def _models_in(ann):
