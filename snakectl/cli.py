@@ -19,10 +19,12 @@ one-paragraph message names the file, the key and the fix, and no run folder is 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import importlib
 import importlib.util
 import signal
 import sys
+import traceback
 from pathlib import Path
 
 import yaml
@@ -82,9 +84,13 @@ class _Progress:
 
 
 def _overrides(args) -> dict:
-    overrides = _parse_sets(args.set or [])
-    if getattr(args, "plant", None):
-        overrides["plant"] = {"type": args.plant}
+    # --plant replaces the file's plant mapping first; --set plant.x=... then applies to it
+    overrides = {"plant": {"type": args.plant}} if getattr(args, "plant", None) else {}
+    for key, value in _parse_sets(args.set or []).items():
+        if key == "plant" and "plant" in overrides and isinstance(value, dict):
+            overrides["plant"] = {**value, "type": args.plant}
+        else:
+            overrides[key] = value
     return overrides
 
 
@@ -247,25 +253,48 @@ def _cmd_tf_check(args) -> int:
 
 
 def _load_plugin(name: str) -> None:
-    """Import a module by dotted name, or a ``.py`` file by path, for its registrations."""
+    """Import a module by dotted name (from the current folder too, as ``python -m`` would), or a
+    ``.py`` file by path, for its registrations; each once."""
+    if name in _PLUGINS_LOADED:
+        return
+    path = Path(name)
     try:
         if name.endswith(".py"):
-            path = Path(name)
-            spec = importlib.util.spec_from_file_location(f"snakectl_plugin_{path.stem}", path)
-            if spec is None or not path.is_file():
-                raise FileNotFoundError(f"no such file {path}")
+            if not path.is_file():
+                raise ScenarioError(
+                    name, None, "the plugin file does not exist.", "give --plugin the path of a .py file."
+                )
+            # the module's name follows the file's full path: two plugins called alike do not clash
+            digest = hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:12]
+            spec = importlib.util.spec_from_file_location(f"snakectl_plugin_{path.stem}_{digest}", path)
             module = importlib.util.module_from_spec(spec)
             sys.modules[spec.name] = module
             spec.loader.exec_module(module)
         else:
+            if str(Path.cwd()) not in sys.path:
+                sys.path.insert(0, str(Path.cwd()))
             importlib.import_module(name)
+    except ScenarioError:
+        raise
     except Exception as exc:  # the user's code: report it as bad input, not a traceback
+        frames = [
+            f for f in traceback.extract_tb(exc.__traceback__) if "snakectl" not in Path(f.filename).parts
+        ]
+        where = f" at {frames[-1].filename}:{frames[-1].lineno}" if frames else ""
+        fix = (
+            "correct the registration (docs/extending.md shows one)."
+            if "register" in "".join(f.name for f in traceback.extract_tb(exc.__traceback__))
+            else "correct the plugin's code there, or give --plugin a module importable from here "
+            "(dotted name) or a .py file path."
+        )
         raise ScenarioError(
-            name,
-            None,
-            f"the plugin could not be imported ({type(exc).__name__}: {exc}).",
-            "give --plugin a module importable from here (dotted name) or a .py file path.",
+            name, None, f"the plugin could not be imported ({type(exc).__name__}{where}: {exc}).", fix
         ) from None
+    _PLUGINS_LOADED.add(name)
+
+
+#: The plugins this process has loaded (a plugin named twice is loaded once).
+_PLUGINS_LOADED: set[str] = set()
 
 
 def _add_common(sp) -> None:

@@ -176,3 +176,66 @@ def test_a_plugin_file_registers_for_the_command_line(tmp_path):
         [*cli, "validate", "--plugin", str(tmp_path / "nope.py"), path], capture_output=True, text=True
     )
     assert res.returncode == 2 and "plugin" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_a_bad_generator_or_a_clashing_signal_is_bad_input_not_a_traceback(registered, tmp_path):
+    from snakectl.io.errors import ScenarioError
+    from snakectl.reference.generators import MotionSpec
+
+    class BrokenSpec(MotionSpec):
+        """Rows with a misspelt key."""
+
+        type: Literal["test_broken"] = "test_broken"
+        """``test_broken``."""
+
+    def broken_rows(spec):
+        return [{"t0": 0.0, "t1": 2.0, "vel": [0.0, 0.0, 0.0]}]
+
+    snakectl.register("generator", "test_broken", BrokenSpec, broken_rows)
+    try:
+        path = scenario(tmp_path, reference={"generator": {"type": "test_broken"}})
+        with pytest.raises(ScenarioError) as info:
+            snakectl.load_scenario(path)
+        assert info.value.key == "reference.generator" and "test_broken" in info.value.problem
+    finally:
+        snakectl.unregister("generator", "test_broken")
+
+    class ClashSpec(HoldSpec):
+        type: Literal["test_clash"] = "test_clash"
+        """``test_clash``."""
+
+    class Clash(Hold):
+        signals = snakectl.Signals.of_controller([("phi", 2, "rad")])  # the measured phi's name
+
+    snakectl.register("controller", "test_clash", ClashSpec, Clash)
+    try:
+        with pytest.raises(ScenarioError) as info:
+            snakectl.load_scenario(scenario(tmp_path, controller={"type": "test_clash"}))
+        assert info.value.key == "controller.type" and "phi" in info.value.problem
+    finally:
+        snakectl.unregister("controller", "test_clash")
+
+
+def test_plant_then_set_both_apply(registered, tmp_path, capsys):
+    """``--plant mujoco --set plant.friction=0.5``: the plant is replaced, then the key set."""
+    status = snakectl_main(
+        ["validate", scenario(tmp_path), "--plant", "mujoco", "--set", "plant.friction=0.5"]
+    )
+    assert status == 0, capsys.readouterr()
+    from snakectl.cli import _overrides, build_parser
+
+    args = build_parser().parse_args(["run", "x.yaml", "--plant", "mujoco", "--set", "plant.friction=0.5"])
+    plant = snakectl.load_scenario(scenario(tmp_path), _overrides(args)).spec.plant
+    assert plant.type == "mujoco" and plant.friction == 0.5
+
+
+def test_a_plugin_module_by_name_from_the_current_folder_and_twice(tmp_path, monkeypatch, capsys):
+    (tmp_path / "my_ctl_mod.py").write_text(_doc_blocks()[0])
+    path = scenario(tmp_path, controller={"type": "shape_hold"})
+    monkeypatch.chdir(tmp_path)
+    try:
+        status = snakectl_main(["validate", "--plugin", "my_ctl_mod", "--plugin", "my_ctl_mod", path])
+        assert status == 0, capsys.readouterr()
+    finally:
+        if "shape_hold" in snakectl.core.registry.types("controller"):
+            snakectl.unregister("controller", "shape_hold")

@@ -9,8 +9,11 @@ component is one module and one :func:`register` call (``docs/extending.md``).
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
+
+from snakectl.core.spec import Spec
 
 #: The kinds of component a scenario can name, with the scenario key that selects one.
 KINDS = {"plant": "plant", "controller": "controller", "generator": "reference.generator"}
@@ -70,17 +73,24 @@ def register(kind: str, type: str, spec: type, factory: Callable, summary: str =
     Raises
     ------
     ValueError
-        On an unknown kind, a spec whose ``type`` field does not accept the name, or a name
-        already registered with another spec.
+        On an unknown kind, a spec that is not a :class:`snakectl.core.spec.Spec`, a spec whose
+        ``type`` field does not accept the name, or a name already registered with another spec
+        (the same spec registered again is accepted).
     """
     global _version
     if kind not in _ENTRIES:
         raise ValueError(f"unknown component kind {kind!r}; one of {sorted(_ENTRIES)}")
+    if not (inspect.isclass(spec) and issubclass(spec, Spec)):
+        raise ValueError(f"the spec of {kind} {type!r} must be a subclass of snakectl.Spec, got {spec!r}")
     field = getattr(spec, "model_fields", {}).get("type")
     if field is None or getattr(field.annotation, "__args__", None) != (type,):
         raise ValueError(f"{spec.__name__} must declare the field type: Literal[{type!r}]")
     old = _ENTRIES[kind].get(type)
-    if old is not None and old.spec is not spec:
+    same_class = old is not None and (old.spec.__module__, old.spec.__qualname__) == (
+        spec.__module__,
+        spec.__qualname__,
+    )  # the same module loaded again
+    if old is not None and old.spec is not spec and not same_class:
         raise ValueError(f"a {kind} named {type!r} is already registered ({old.spec.__name__})")
     entry = Component(kind=kind, type=type, spec=spec, factory=factory, summary=summary)
     _ENTRIES[kind][type] = entry

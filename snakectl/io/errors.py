@@ -47,13 +47,14 @@ _FIXES = {
 }
 
 
-def format_validation(path: str, err: ValidationError) -> ScenarioError:
+def format_validation(path: str, err: ValidationError, data: dict | None = None) -> ScenarioError:
     """The first problem of a pydantic validation error as a :class:`ScenarioError`.
 
     An unknown key is reported before a missing one (a typo explains both); a misspelt key gets
-    the closest allowed key as a suggestion.
+    the closest allowed key as a suggestion; a component mapping without ``type`` is said to have
+    been read as the default type (``data``: the validated mapping, to tell).
     """
-    from snakectl.io.schema import key_of, model_at
+    from snakectl.io.schema import DEFAULT_TYPES, UNION_PATHS, key_of, model_at
 
     errors = err.errors()
     errors.sort(key=lambda e: {"extra_forbidden": 0, "missing": 2}.get(e["type"], 1))
@@ -71,6 +72,22 @@ def format_validation(path: str, err: ValidationError) -> ScenarioError:
             fix = (
                 f"did you mean '{close[0]}'? Otherwise remove the key (scenarios/README.md lists every key)."
             )
+        for union_path, kind in UNION_PATHS.items():
+            node = data
+            for part in union_path:
+                node = node.get(part) if isinstance(node, dict) else None
+            named = str(key).startswith(".".join(union_path) + ".")
+            if named and isinstance(node, dict) and "type" not in node and DEFAULT_TYPES[kind]:
+                where = ".".join(union_path)
+                problem = (
+                    f"this key is not part of the settings of the {DEFAULT_TYPES[kind]} {kind}, which "
+                    f"'{where}' is read as when it names no type."
+                )
+                fix = (
+                    f"add 'type: ...' to '{where}' if you meant another {kind}; otherwise "
+                    + fix[0].lower()
+                    + fix[1:]
+                )
     elif typ == "missing":
         problem = "this required key is missing."
     elif typ == "union_tag_invalid":

@@ -10,7 +10,7 @@ import yaml
 from pydantic import ValidationError
 
 from snakectl.io.errors import ScenarioError, format_validation
-from snakectl.io.scenario import Scenario
+from snakectl.io.scenario import RESERVED_COLUMNS, Scenario
 from snakectl.io.schema import scenario_model
 from snakectl.kinematics.snake import det_A_phi, near_singular
 
@@ -86,7 +86,7 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
     try:
         spec = scenario_model().model_validate(data)
     except ValidationError as exc:
-        raise format_validation(str(p), exc) from None
+        raise format_validation(str(p), exc, data) from None
     scen = Scenario(p, spec, text)
     check_semantics(scen)
     return scen
@@ -126,12 +126,23 @@ def check_semantics(scen: Scenario) -> None:
             "give exactly one of 'table' and 'generator'.",
             "keep the table, or replace it by a generator (scenarios/README.md).",
         )
+    try:
+        rows = ref.rows
+    except Exception as exc:  # a generator's own code: report it, never a traceback
+        raise ScenarioError(
+            path,
+            "reference.generator",
+            f"the {ref.generator.type} generator did not give valid table rows ({type(exc).__name__}: "
+            f"{' '.join(str(exc).split())[:300]}).",
+            "correct the generator's settings, or its rows() (each row a mapping t0, t1, v, dv_dt).",
+        ) from None
+    where = "reference.table" if ref.table is not None else f"reference.generator ({ref.generator.type})"
     t = 0.0
-    for k, row in enumerate(ref.rows):
+    for k, row in enumerate(rows):
         if abs(row.t0 - t) > 1e-9:
             raise ScenarioError(
                 path,
-                f"reference.table[{k}].t0",
+                f"{where}[{k}].t0",
                 f"row {k} starts at t0 = {row.t0} s, but the rows must be contiguous from t = 0 "
                 f"and the previous row ends at t = {t} s.",
                 f"set t0 = {t} (or change the previous row's t1).",
@@ -139,7 +150,7 @@ def check_semantics(scen: Scenario) -> None:
         if not row.t1 > row.t0:
             raise ScenarioError(
                 path,
-                f"reference.table[{k}].t1",
+                f"{where}[{k}].t1",
                 f"t1 = {row.t1} s is not after t0 = {row.t0} s.",
                 "give each row a positive length, t1 > t0.",
             )
@@ -147,7 +158,7 @@ def check_semantics(scen: Scenario) -> None:
     if t + 1e-9 < spec.duration:
         raise ScenarioError(
             path,
-            "reference.table",
+            where,
             f"the table ends at t = {t} s, before the end of the run (duration = {spec.duration} s).",
             "add rows up to the duration, or shorten 'duration'.",
         )
@@ -167,9 +178,20 @@ def check_semantics(scen: Scenario) -> None:
             "time_scaled method).",
             "use time_scale: 1, or give the controller's spec a time_scaled(s) method.",
         )
+    controller = scen.build_controller()
+    names = controller.signals.names
+    clash = sorted(set(names[1:]) & set(RESERVED_COLUMNS))
+    if names[:1] != ("phi_dot_cmd",) or controller.signals.slice("phi_dot_cmd") != slice(0, 2) or clash:
+        raise ScenarioError(
+            path,
+            "controller.type",
+            f"the {spec.controller.type} controller's signals {names} must start with phi_dot_cmd (2 "
+            f"numbers) and must not reuse the names of the run's own columns ({', '.join(clash) or '-'}).",
+            "build them with Signals.of_controller([...]) and rename the clashing diagnostics.",
+        )
     if spec.control_mode == "continuous":
         plant_ok = getattr(type(spec.plant), "supports_continuous", False)
-        ctrl_ok = plant_ok and scen.build_controller().continuous() is not None
+        ctrl_ok = plant_ok and controller.continuous() is not None
         if not ctrl_ok:
             raise ScenarioError(
                 path,

@@ -23,10 +23,19 @@ from snakectl.analysis.slip import physics_validation
 from snakectl.io import figures
 from snakectl.io.errors import ScenarioError
 from snakectl.io.recording import write_empty_recording, write_recording
-from snakectl.io.scenario import Scenario
+from snakectl.io.scenario import RESERVED_COLUMNS, Scenario
 from snakectl.plants.base import PlantError
 from snakectl.sim.result import RunResult
 from snakectl.sim.run import simulate
+
+
+def _jsonable(value):
+    """numpy values in a summary (e.g. from a controller's reset) as plain JSON."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
 
 @dataclass
@@ -136,7 +145,11 @@ def timeseries(result: RunResult, controller, idx: np.ndarray) -> dict[str, np.n
             "heading_error": heading_error(result)[idx],
         }
     )
-    ts.update(controller.series(diag, eta_r))
+    derived = controller.series(diag, eta_r)
+    clash = sorted(set(derived) & (set(ts) | set(RESERVED_COLUMNS)))
+    if clash:
+        raise ValueError(f"the {controller.name} controller's series reuse the names {clash}")
+    ts.update(derived)
     return ts
 
 
@@ -267,7 +280,7 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None) -> RunOu
     write_recording(out / "recording.rrd", summary, scen.text, ts, scen.gamma, plant.geometry)
     summary["files"].append("recording.rrd")
     tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2, allow_nan=False))
+    tmp.write_text(json.dumps(summary, indent=2, allow_nan=False, default=_jsonable))
     tmp.replace(out / "summary.json")
     return RunOutcome(summary=summary, result=result, out_dir=out)
 

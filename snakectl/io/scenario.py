@@ -19,6 +19,30 @@ from snakectl.reference.table import Reference
 #: gamma* when the controller's settings have none, rad.
 DEFAULT_GAMMA = math.pi / 3
 
+#: Columns of ``timeseries.npz`` that the run itself writes: a controller's diagnostics and
+#: derived series may not take these names.
+RESERVED_COLUMNS = (
+    "t",
+    "g",
+    "phi",
+    "phi_dot",
+    "z_norm",
+    "g_r",
+    "v_r",
+    "eta_r",
+    "eta_r_dot",
+    "phi_r",
+    "position_error",
+    "heading_error",
+    "slip_t",
+    "slip_lateral",
+    "slip_rolling",
+    "slip_normal",
+    "slip_friction_use",
+    "slip_axle_lateral",
+    "slip_speed",
+)
+
 
 class Scenario:
     """A validated scenario and the objects it builds.
@@ -102,4 +126,4 @@ class Scenario:
         return registry.get("plant", spec.type).factory(spec, self.gamma)
 
 
-__all__ = ["DEFAULT_GAMMA", "Scenario"]
+__all__ = ["DEFAULT_GAMMA", "RESERVED_COLUMNS", "Scenario"]

@@ -7,6 +7,7 @@ from typing import Annotated
 
 from pydantic import Field
 
+from snakectl.core import registry
 from snakectl.core.spec import PositiveFloat, Spec, Vec3
 from snakectl.reference.table import Reference, Segment
 
@@ -42,7 +43,8 @@ class ReferenceSpecBase(Spec):
         """The table, given or generated."""
         if self.table is not None:
             return self.table
-        return [RowSpec(**r) for r in self.generator.rows()]
+        rows = registry.get("generator", self.generator.type).factory(self.generator)
+        return [r if isinstance(r, RowSpec) else RowSpec(**r) for r in rows]
 
     def build(self, gamma: float, time_scale: float = 1.0) -> Reference:
         """The reference on the run's time axis: times x s, velocities / s, slopes / s^2 and
