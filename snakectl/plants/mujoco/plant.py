@@ -189,28 +189,30 @@ class MujocoPlant:
     def _steps(self) -> int:
         return int(self._st[K.S_STEPS])
 
+    def _physics_state(self) -> tuple:
+        """What every physics kernel takes, in its order: the raw model and data pointers, the
+        MjData arrays it reads and writes, the plant's layout and state, the current log block."""
+        d = self.data
+        return (
+            self.model._address,
+            d._address,
+            d.qpos,
+            d.qvel,
+            d.ctrl,
+            d.actuator_force,
+            d.sensordata,
+            self._iv,
+            self._fv,
+            self._st,
+            self._lifted,
+            self._blocks[-1],
+        )
+
     def _physics(self, n, u1, u2):
         """Run n physics steps holding (u1, u2), growing the slip log as needed."""
-        d = self.data
         left = n
         while left > 0:
-            done, code = K.physics_steps(
-                left,
-                u1,
-                u2,
-                self.model._address,
-                d._address,
-                d.qpos,
-                d.qvel,
-                d.ctrl,
-                d.actuator_force,
-                d.sensordata,
-                self._iv,
-                self._fv,
-                self._st,
-                self._lifted,
-                self._blocks[-1],
-            )
+            done, code = K.physics_steps(left, u1, u2, *self._physics_state())
             left -= done
             if code == K.LOG_FULL:
                 self._blocks.append(np.empty((_BLOCK, self.layout.width)))
@@ -262,7 +264,6 @@ class MujocoPlant:
         _, T, G, V, E, ED = self._refs
         if self._out is None or self._out.size != ctrl_out.shape[1]:
             self._out = np.empty(ctrl_out.shape[1])
-        d = self.data
         k_new, code = K.controlled_chunk(
             controller.step,
             controller.params,
@@ -270,18 +271,7 @@ class MujocoPlant:
             k,
             k1,
             physics_substeps(dt, self.timestep),
-            self.model._address,
-            d._address,
-            d.qpos,
-            d.qvel,
-            d.ctrl,
-            d.actuator_force,
-            d.sensordata,
-            self._iv,
-            self._fv,
-            self._st,
-            self._lifted,
-            self._blocks[-1],
+            *self._physics_state(),
             T,
             G,
             V,
