@@ -119,8 +119,14 @@ def log_row(row, h, qpos, qvel, ctrl, act_force, sensordata, iv, st, gamma):
 
 
 @_nj
-def physics_steps(n, u1, u2, ma, da, qpos, qvel, ctrl, act_force, sensordata, iv, fv, st, lifted, block):
-    """Hold the command (u1, u2) rad/s for n physics steps; returns (steps done, status)."""
+def physics_steps(n, u1, u2, phys):
+    """Hold the command (u1, u2) rad/s for n physics steps; returns (steps done, status).
+
+    ``phys`` is what every physics kernel takes (``MujocoPlant._physics_state``): the raw model
+    and data pointers, qpos, qvel, ctrl, actuator_force, sensordata, the integer layout, the
+    float parameters, the mutable state, the lift-off counts and the current slip-log block.
+    """
+    ma, da, qpos, qvel, ctrl, act_force, sensordata, iv, fv, st, lifted, block = phys
     du, kh, h = fv[F_DU], fv[F_HOLD], fv[F_H]
     thr, upcos, gamma = fv[F_LIFT], fv[F_UPCOS], fv[F_GAMMA]
     stride = iv[I_STRIDE]
@@ -164,18 +170,7 @@ def controlled_chunk(
     k0,
     k1,
     n_sub,
-    ma,
-    da,
-    qpos,
-    qvel,
-    ctrl,
-    act_force,
-    sensordata,
-    iv,
-    fv,
-    st,
-    lifted,
-    block,
+    phys,
     T,
     G,
     V,
@@ -193,7 +188,8 @@ def controlled_chunk(
     k0 .. k1-1, compiled: a controller kernel ``step`` (the ``step`` of a
     :class:`~snakectl.control.base.CompiledController`, with its ``params`` and ``cstate``)
     and the physics. ``pending[0]`` holds physics steps still owed by the last instant (after a
-    LOG_FULL return). Returns (next instant, status)."""
+    LOG_FULL return). ``phys``: as for :func:`physics_steps`. Returns (next instant, status)."""
+    qpos, qvel, iv, fv, st = phys[2], phys[3], phys[7], phys[8], phys[9]
     n = state_out.shape[0]
     for k in range(k0, k1):
         if pending[0] > 0:
@@ -201,18 +197,7 @@ def controlled_chunk(
                 int(pending[0]),
                 ctrl_out[k - 1, CMD],
                 ctrl_out[k - 1, CMD + 1],
-                ma,
-                da,
-                qpos,
-                qvel,
-                ctrl,
-                act_force,
-                sensordata,
-                iv,
-                fv,
-                st,
-                lifted,
-                block,
+                phys,
             )
             pending[0] -= done
             if code != OK:
@@ -230,18 +215,7 @@ def controlled_chunk(
                 n_sub,
                 out[CMD],
                 out[CMD + 1],
-                ma,
-                da,
-                qpos,
-                qvel,
-                ctrl,
-                act_force,
-                sensordata,
-                iv,
-                fv,
-                st,
-                lifted,
-                block,
+                phys,
             )
             if code != OK:
                 pending[0] = n_sub - done

@@ -212,7 +212,7 @@ class MujocoPlant:
         """Run n physics steps holding (u1, u2), growing the slip log as needed."""
         left = n
         while left > 0:
-            done, code = K.physics_steps(left, u1, u2, *self._physics_state())
+            done, code = K.physics_steps(left, u1, u2, self._physics_state())
             left -= done
             if code == K.LOG_FULL:
                 self._blocks.append(np.empty((_BLOCK, self.layout.width)))
@@ -271,7 +271,7 @@ class MujocoPlant:
             k,
             k1,
             physics_substeps(dt, self.timestep),
-            *self._physics_state(),
+            self._physics_state(),
             T,
             G,
             V,
