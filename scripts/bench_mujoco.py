@@ -61,8 +61,10 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="exit 1 if the target is missed")
     ap.add_argument("--skip-full", action="store_true", help="skip the full time-scaled run")
-    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per closed-loop sample")
-    ap.add_argument("--repeats", type=int, default=5)
+    # many short pairs rather than a few long ones: this machine's slow spells last seconds, and
+    # the median of 15 pairs is not moved by the few pairs they fall on
+    ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per closed-loop sample")
+    ap.add_argument("--repeats", type=int, default=15, help="pairs (closed loop, bare loop) measured")
     args = ap.parse_args()
 
     closed_loop(1.0)  # compile the kernels

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from snakectl.lie.jit import jit
+from snakectl.lie.jit import jit, jit_inline
 
 #: Below this |u|, the flow's scalar functions come from their Taylor series (rounding of the
 #: closed forms grows like eps / u^2 there).
@@ -94,7 +94,7 @@ def p_g(g_tilde, v_r):
     return out
 
 
-@jit
+@jit_inline
 def _sinc_terms(u):
     """sigma(u) = sin(u)/u, kappa(u) = (1 - cos u)/u and their derivatives."""
     if abs(u) < _SERIES_BELOW:
@@ -113,7 +113,7 @@ def _sinc_terms(u):
     return sig, dsig, kap, dkap
 
 
-@jit
+@jit_inline
 def _expm1_over(u):
     """E(u) = (e^u - 1)/u and its derivative."""
     if abs(u) < _SERIES_BELOW:
@@ -185,6 +185,15 @@ def flow_jacobians(a, xi0, eta_r, gamma):
     d_eta_r : ndarray, shape (5, 2)
         d xi1 / d eta_r (at fixed xi0).
     """
+    return flow_jacobians_to(
+        a, xi0, eta_r, gamma, np.empty(5), np.empty((5, 5)), np.empty((5, 5)), np.empty((5, 2))
+    )
+
+
+@jit
+def flow_jacobians_to(a, xi0, eta_r, gamma, xi1, d_xi0, d_a, d_eta_r):
+    """:func:`flow_jacobians` written into xi1 (5,), d_xi0 (5, 5), d_a (5, 5) and d_eta_r (5, 2);
+    returns them. None of them may overlap a or xi0."""
     a1, a2, a3, a4, a5 = a[0], a[1], a[2], a[3], a[4]
     psi0 = xi0[2] - gamma
     c0 = math.cos(psi0)
@@ -206,14 +215,13 @@ def flow_jacobians(a, xi0, eta_r, gamma):
     b4 = a1 * eta_r[0] - a2 + a3 - a4
     b5 = -a1 * eta_r[1] + a2 + a3 + a4
 
-    xi1 = np.empty(5)
     xi1[0] = xi0[0] + p0
     xi1[1] = xi0[1] + p1
     xi1[2] = xi0[2] + a2
     xi1[3] = gp * xi0[3] + b4 * ep
     xi1[4] = gm * xi0[4] + b5 * em
 
-    d_xi0 = np.zeros((5, 5))
+    d_xi0[:, :] = 0.0
     d_xi0[0, 0] = 1.0
     d_xi0[1, 1] = 1.0
     d_xi0[0, 2] = -p1
@@ -222,7 +230,7 @@ def flow_jacobians(a, xi0, eta_r, gamma):
     d_xi0[3, 3] = gp
     d_xi0[4, 4] = gm
 
-    d_a = np.zeros((5, 5))
+    d_a[:, :] = 0.0
     # position: d/d(a1) and d/d(a5) act on w0, d/d(a3) on w1 (with a minus), d/d(a2) on S
     r00 = c0 * sig - s0 * kap
     r10 = s0 * sig + c0 * kap
@@ -248,10 +256,10 @@ def flow_jacobians(a, xi0, eta_r, gamma):
     d_a[4, 2] = em
     d_a[4, 3] = em
 
-    d_eta_r = np.zeros((5, 2))
+    d_eta_r[:, :] = 0.0
     d_eta_r[3, 0] = a1 * ep
     d_eta_r[4, 1] = -a1 * em
     return xi1, d_xi0, d_a, d_eta_r
 
 
-__all__ = ["fields", "flow", "flow_jacobians", "p_g"]
+__all__ = ["fields", "flow", "flow_jacobians", "flow_jacobians_to", "p_g"]

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from snakectl.lie.jit import jit
+from snakectl.lie.jit import jit, jit_inline
 
 
 @jit
@@ -36,7 +36,12 @@ def A_phi(phi):
     ndarray, shape (2, 2)
         Maps (v_l m/s, v_theta rad/s) to joint rates, rad/s.
     """
-    out = np.empty((2, 2))
+    return A_phi_to(phi, np.empty((2, 2)))
+
+
+@jit_inline
+def A_phi_to(phi, out):
+    """:func:`A_phi` written into out, shape (2, 2); returns out."""
     out[0, 0] = math.sin(phi[0])
     out[0, 1] = -1.0 - math.cos(phi[0])
     out[1, 0] = -math.sin(phi[1])
@@ -118,8 +123,13 @@ def A_eta_inv(eta):
     -------
     ndarray, shape (2, 2)
     """
+    return A_eta_inv_to(eta, np.empty((2, 2)))
+
+
+@jit_inline
+def A_eta_inv_to(eta, out):
+    """:func:`A_eta_inv` written into out, shape (2, 2); returns out."""
     d = eta[0] - eta[1]
-    out = np.empty((2, 2))
     out[0, 0] = 1.0 / d
     out[0, 1] = 1.0 / d
     out[1, 0] = eta[1] / d
@@ -140,9 +150,17 @@ def C_matrix(gamma):
     -------
     ndarray, shape (3, 2)
     """
-    out = np.zeros((3, 2))
+    return C_matrix_to(gamma, np.empty((3, 2)))
+
+
+@jit_inline
+def C_matrix_to(gamma, out):
+    """:func:`C_matrix` written into out, shape (3, 2); returns out."""
     out[0, 0] = math.cos(gamma)
+    out[0, 1] = 0.0
     out[1, 0] = -math.sin(gamma)
+    out[1, 1] = 0.0
+    out[2, 0] = 0.0
     out[2, 1] = 1.0
     return out
 
@@ -349,8 +367,11 @@ def nominal_stance(gamma):
 __all__ = [
     "A_eta",
     "A_eta_inv",
+    "A_eta_inv_to",
     "A_phi",
+    "A_phi_to",
     "C_matrix",
+    "C_matrix_to",
     "SegmentPoses",
     "body_velocity",
     "det_A_phi",

@@ -42,6 +42,11 @@ if not numba.config.CACHE_DIR:
 #: plain IEEE arithmetic so that runs are reproducible across machines).
 jit = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
 
+#: :data:`jit` for the small leaf kernels (a 3x3 product, a group law, a workspace view):
+#: inlined into their callers by numba, since a call that passes arrays costs about as much as
+#: the arithmetic it does. Only leaves: inlining whole kernels would multiply compile times.
+jit_inline = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", inline="always")
+
 
 def jit_signature(signature):
     """:data:`jit` with an explicit signature, compiled (or loaded from the cache) at import.
@@ -54,4 +59,4 @@ def jit_signature(signature):
     return numba.njit(signature, cache=True, nogil=True, fastmath=False, error_model="numpy")
 
 
-__all__ = ["jit", "jit_signature"]
+__all__ = ["jit", "jit_inline", "jit_signature"]

@@ -4,7 +4,8 @@ An element is ``g = (x, y, theta)``: a position in metres and an angle in radian
 angle is kept on the real line (the universal cover) by the group law; :func:`wrap_angle`
 folds it into (-pi, pi] where a distance is wanted. All functions are compiled kernels that
 accept and return ``float64`` numpy arrays and may be called from Python or from other
-kernels.
+kernels; the ``*_to`` forms write into a given ``out`` (which must not overlap the inputs)
+for the controller's allocation-free kernels.
 """
 
 from __future__ import annotations
@@ -13,10 +14,10 @@ import math
 
 import numpy as np
 
-from snakectl.lie.jit import jit
+from snakectl.lie.jit import jit, jit_inline
 
 
-@jit
+@jit_inline
 def wrap_angle(a):
     """Fold an angle into (-pi, pi].
 
@@ -72,9 +73,14 @@ def compose(g1, g2):
     -------
     ndarray, shape (3,)
     """
+    return compose_to(g1, g2, np.empty(3))
+
+
+@jit_inline
+def compose_to(g1, g2, out):
+    """:func:`compose` written into out, shape (3,); returns out."""
     c = math.cos(g1[2])
     s = math.sin(g1[2])
-    out = np.empty(3)
     out[0] = g1[0] + c * g2[0] - s * g2[1]
     out[1] = g1[1] + s * g2[0] + c * g2[1]
     out[2] = g1[2] + g2[2]
@@ -94,9 +100,14 @@ def inverse(g):
     -------
     ndarray, shape (3,)
     """
+    return inverse_to(g, np.empty(3))
+
+
+@jit_inline
+def inverse_to(g, out):
+    """:func:`inverse` written into out, shape (3,); returns out."""
     c = math.cos(g[2])
     s = math.sin(g[2])
-    out = np.empty(3)
     out[0] = -(c * g[0] + s * g[1])
     out[1] = s * g[0] - c * g[1]
     out[2] = -g[2]
@@ -118,13 +129,22 @@ def dL(g1):
     -------
     ndarray, shape (3, 3)
     """
+    return dL_to(g1, np.empty((3, 3)))
+
+
+@jit_inline
+def dL_to(g1, out):
+    """:func:`dL` written into out, shape (3, 3); returns out."""
     c = math.cos(g1[2])
     s = math.sin(g1[2])
-    out = np.zeros((3, 3))
     out[0, 0] = c
     out[0, 1] = -s
+    out[0, 2] = 0.0
     out[1, 0] = s
     out[1, 1] = c
+    out[1, 2] = 0.0
+    out[2, 0] = 0.0
+    out[2, 1] = 0.0
     out[2, 2] = 1.0
     return out
 
@@ -144,11 +164,23 @@ def dR(g2, g1):
     -------
     ndarray, shape (3, 3)
     """
+    return dR_to(g2, g1, np.empty((3, 3)))
+
+
+@jit_inline
+def dR_to(g2, g1, out):
+    """:func:`dR` written into out, shape (3, 3); returns out."""
     c = math.cos(g1[2])
     s = math.sin(g1[2])
-    out = np.eye(3)
+    out[0, 0] = 1.0
+    out[0, 1] = 0.0
     out[0, 2] = -c * g2[1] - s * g2[0]
+    out[1, 0] = 0.0
+    out[1, 1] = 1.0
     out[1, 2] = -s * g2[1] + c * g2[0]
+    out[2, 0] = 0.0
+    out[2, 1] = 0.0
+    out[2, 2] = 1.0
     return out
 
 
@@ -169,4 +201,16 @@ def X(g):
     return dL(g)
 
 
-__all__ = ["X", "compose", "dL", "dR", "inverse", "rotation", "wrap_angle"]
+__all__ = [
+    "X",
+    "compose",
+    "compose_to",
+    "dL",
+    "dL_to",
+    "dR",
+    "dR_to",
+    "inverse",
+    "inverse_to",
+    "rotation",
+    "wrap_angle",
+]

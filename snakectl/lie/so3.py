@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from snakectl.lie.jit import jit
-from snakectl.lie.linalg import mm
+from snakectl.lie.jit import jit, jit_inline
+from snakectl.lie.linalg import mm_to
 
 #: Below this rotation angle (rad), Rodrigues' coefficients come from their Taylor series.
 _SMALL_ANGLE = 1e-4
@@ -32,13 +32,21 @@ def skew(w):
     -------
     ndarray, shape (3, 3)
     """
-    out = np.zeros((3, 3))
+    return skew_to(w, np.empty((3, 3)))
+
+
+@jit_inline
+def skew_to(w, out):
+    """:func:`skew` written into out, shape (3, 3); returns out."""
+    out[0, 0] = 0.0
     out[0, 1] = -w[2]
     out[0, 2] = w[1]
     out[1, 0] = w[2]
+    out[1, 1] = 0.0
     out[1, 2] = -w[0]
     out[2, 0] = -w[1]
     out[2, 1] = w[0]
+    out[2, 2] = 0.0
     return out
 
 
@@ -56,6 +64,13 @@ def expm(w):
     ndarray, shape (3, 3)
         A rotation matrix.
     """
+    work = np.empty((2, 3, 3))
+    return expm_to(w, np.empty((3, 3)), work[0], work[1])
+
+
+@jit_inline
+def expm_to(w, out, K, KK):
+    """:func:`expm` written into out, shape (3, 3), with K and KK (3, 3) as scratch; returns out."""
     th2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
     th = math.sqrt(th2)
     if th < _SMALL_ANGLE:
@@ -64,8 +79,12 @@ def expm(w):
     else:
         a = math.sin(th) / th
         b = (1.0 - math.cos(th)) / th2
-    K = skew(w)
-    return np.eye(3) + a * K + b * mm(K, K)
+    skew_to(w, K)
+    mm_to(K, K, KK)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = ((1.0 if i == j else 0.0) + a * K[i, j]) + b * KK[i, j]
+    return out
 
 
 @jit
@@ -85,7 +104,19 @@ def reorthonormalize(Q):
     -------
     ndarray, shape (3, 3)
     """
-    return mm(Q, 1.5 * np.eye(3) - 0.5 * mm(Q.T, Q))
+    work = np.empty((2, 3, 3))
+    return reorthonormalize_to(Q, np.empty((3, 3)), work[0], work[1])
+
+
+@jit_inline
+def reorthonormalize_to(Q, out, QtQ, N):
+    """:func:`reorthonormalize` written into out, shape (3, 3), with QtQ and N (3, 3) as
+    scratch; returns out. out must not be Q."""
+    mm_to(Q.T, Q, QtQ)
+    for i in range(3):
+        for j in range(3):
+            N[i, j] = 1.5 * (1.0 if i == j else 0.0) - 0.5 * QtQ[i, j]
+    return mm_to(Q, N, out)
 
 
 def super_fibonacci(n):
@@ -147,4 +178,13 @@ def quaternion_to_matrix(q):
     return out
 
 
-__all__ = ["expm", "quaternion_to_matrix", "reorthonormalize", "skew", "super_fibonacci"]
+__all__ = [
+    "expm",
+    "expm_to",
+    "quaternion_to_matrix",
+    "reorthonormalize",
+    "reorthonormalize_to",
+    "skew",
+    "skew_to",
+    "super_fibonacci",
+]

@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from snakectl.control.base import CONTINUOUS_PROJECT, CONTINUOUS_RHS
 from snakectl.control.tf.law import O_CMD, O_OMEGA, O_V, control_law
 from snakectl.lie.jit import jit_signature
 from snakectl.lie.se2 import wrap_angle
-from snakectl.lie.so3 import reorthonormalize
+from snakectl.lie.so3 import reorthonormalize_to
 
 #: Closed-loop state size: g (3), phi (2), theta3 (1), Q (9).
 N_X = 15
@@ -41,7 +43,7 @@ def closed_loop_rhs(X, g_r, v_r, eta_r, eta_r_dot, cp, out, dX):
     dX : ndarray, shape (15,)
         Written: the rate of X.
     """
-    Q = X[6:15].copy().reshape((3, 3))
+    Q = X[6:15].reshape((3, 3))  # a view: X is only read here
     control_law(X[0:3], X[3:5], g_r, v_r, eta_r, eta_r_dot, X[5], Q, cp, out)
     gamma = cp[0]
     vl, vth = out[O_V], out[O_V + 1]
@@ -65,8 +67,11 @@ def closed_loop_rhs(X, g_r, v_r, eta_r, eta_r_dot, cp, out, dX):
 def project(X):
     """Pull X back onto S^1 x SO(3) after a step (theta3 wrapped, Q re-orthonormalised), in place."""
     X[5] = wrap_angle(X[5])
-    Q = reorthonormalize(X[6:15].copy().reshape((3, 3)))
-    X[6:15] = Q.ravel()
+    ws = np.empty((3, 3, 3))
+    reorthonormalize_to(X[6:15].reshape((3, 3)), ws[0], ws[1], ws[2])
+    for i in range(3):
+        for j in range(3):
+            X[6 + 3 * i + j] = ws[0, i, j]
 
 
 __all__ = ["N_X", "closed_loop_rhs", "project"]

@@ -31,12 +31,12 @@ import math
 import numpy as np
 
 from snakectl.control.base import Signals
-from snakectl.control.tf.transverse import transverse
-from snakectl.kinematics.snake import A_eta_inv, A_phi, C_matrix
+from snakectl.control.tf.transverse import N_TRANSVERSE_WORK, transverse_to
+from snakectl.kinematics.snake import A_eta_inv_to, A_phi_to, C_matrix_to
 from snakectl.lie import se2
 from snakectl.lie.jit import jit
-from snakectl.lie.linalg import mm, mmt, mv, solve_spd3
-from snakectl.lie.so3 import expm, reorthonormalize, super_fibonacci
+from snakectl.lie.linalg import mm, mm_to, mmt_to, mv_to, solve_spd3_to, take, take2
+from snakectl.lie.so3 import expm, expm_to, reorthonormalize, reorthonormalize_to, super_fibonacci
 
 #: Layout of the law's output vector: the command, then the diagnostics.
 SIGNALS = Signals.of_controller(
@@ -63,28 +63,50 @@ O_ALPHA = SIGNALS.slice("alpha").start
 N_ALPHA = 10
 
 
+#: Workspace entries :func:`_error_terms` takes before the transverse function's own.
+_N_ERROR_WORK = 3 + 2 + 5 + 20 + 10 + 3 + 2 + 9 + 9 + 3 + 9
+#: Workspace entries of one :func:`control_law` evaluation.
+N_LAW_WORK = _N_ERROR_WORK + N_TRANSVERSE_WORK + 119  # + the law's own views, taken in control_law
+
+
 @jit
-def _error_terms(g, eta, g_r, eta_r, theta3, Q, cp):
-    """Everything both the law and the initialisation need: xi, f, z and the matrices."""
+def _error_terms(g, eta, g_r, eta_r, theta3, Q, cp, ws):
+    """Everything both the law and the initialisation need: xi, f, z and the matrices, as views
+    of the flat workspace ws; returns them and the first entry of ws still free."""
     gamma = cp[0]
     prm = cp[4:]
-    g_t = se2.compose(se2.inverse(g_r), g)
+    g_t, at = take(ws, 0, 3)
+    eta_t, at = take(ws, at, 2)
+    f, at = take(ws, at, 5)
+    dfY, at = take2(ws, at, 5, 4)
+    dfe, at = take2(ws, at, 5, 2)
+    z_g, at = take(ws, at, 3)
+    z_eta, at = take(ws, at, 2)
+    dR_, at = take2(ws, at, 3, 3)
+    M, at = take2(ws, at, 3, 3)
+    f_g_inv, at = take(ws, at, 3)
+    dL_z, at = take2(ws, at, 3, 3)  # dL(z_g), also used by the "full" variant
+    se2.compose_to(se2.inverse_to(g_r, f_g_inv), g, g_t)  # f_g_inv as scratch for g_r^-1 first
     g_t[2] = se2.wrap_angle(g_t[2])
-    eta_t = eta - eta_r
-    f, dfY, dfe = transverse(theta3, Q, eta_r, gamma, prm)
-    f_g = f[:3]
-    f_g_inv = se2.inverse(f_g)
-    z_g = se2.compose(g_t, f_g_inv)
+    eta_t[0] = eta[0] - eta_r[0]
+    eta_t[1] = eta[1] - eta_r[1]
+    transverse_to(theta3, Q, eta_r, gamma, prm, f, dfY, dfe, ws[at : at + N_TRANSVERSE_WORK])
+    at += N_TRANSVERSE_WORK
+    se2.inverse_to(f[:3], f_g_inv)
+    se2.compose_to(g_t, f_g_inv, z_g)
     z_g[2] = se2.wrap_angle(z_g[2])
-    z_eta = eta_t - f[3:]
-    dR_ = se2.dR(f_g_inv, g_t)
-    M = mm(dR_, se2.dL(z_g))
-    return g_t, eta_t, f, dfY, dfe, z_g, z_eta, dR_, M
+    z_eta[0] = eta_t[0] - f[3]
+    z_eta[1] = eta_t[1] - f[4]
+    se2.dR_to(f_g_inv, g_t, dR_)
+    mm_to(dR_, se2.dL_to(z_g, dL_z), M)
+    return g_t, eta_t, f, dfY, dfe, z_g, z_eta, dR_, M, dL_z, at
 
 
 @jit
 def control_law(g, phi, g_r, v_r, eta_r, eta_r_dot, theta3, Q, cp, out):
     """Evaluate (24)-(25) at one instant; write the output vector (layout :data:`SIGNALS`).
+
+    One allocation per call (the workspace): every intermediate is a view of it.
 
     Parameters
     ----------
@@ -108,32 +130,81 @@ def control_law(g, phi, g_r, v_r, eta_r, eta_r_dot, theta3, Q, cp, out):
         Written in place.
     """
     gamma, k_g, k_eta, full = cp[0], cp[1], cp[2], cp[3]
-    eta = np.empty(2)
+    ws = np.empty(N_LAW_WORK)
+    eta, at = take(ws, 0, 2)
     eta[0] = math.tan(0.5 * phi[0])
     eta[1] = math.tan(0.5 * phi[1])
-    g_t, eta_t, f, dfY, dfe, z_g, z_eta, dR_, M = _error_terms(g, eta, g_r, eta_r, theta3, Q, cp)
-    Cm = C_matrix(gamma)
-    B_v = mm(M, mm(se2.X(f[:3]), Cm))
-    B_w = -mm(M, dfY[:3, :])
+    g_t, eta_t, f, dfY, dfe, z_g, z_eta, dR_, M, dL_z, used = _error_terms(
+        g, eta, g_r, eta_r, theta3, Q, cp, ws[at:]
+    )
+    at += used
+    Cm, at = take2(ws, at, 3, 2)
+    X_f, at = take2(ws, at, 3, 3)
+    XC, at = take2(ws, at, 3, 2)
+    B_v, at = take2(ws, at, 3, 2)
+    B_w, at = take2(ws, at, 3, 4)
+    eta_f, at = take(ws, at, 2)
+    Af_inv, at = take2(ws, at, 2, 2)
+    A_inv, at = take2(ws, at, 2, 2)
+    AD, at = take2(ws, at, 2, 4)
+    B, at = take2(ws, at, 3, 4)
+    pg, at = take(ws, at, 3)
+    from_ref, at = take(ws, at, 3)
+    P, at = take(ws, at, 3)
+    r3, at = take(ws, at, 3)
+    s3, at = take(ws, at, 3)
+    P_eta, at = take(ws, at, 2)
+    r2, at = take(ws, at, 2)
+    q2, at = take(ws, at, 2)
+    BBt, at = take2(ws, at, 3, 3)
+    omega, at = take(ws, at, 4)
+    v, at = take(ws, at, 2)
+    phi_dot, at = take(ws, at, 2)
+    A_p, at = take2(ws, at, 2, 2)
+    rhs, at = take(ws, at, 3)
+    sol, at = take(ws, at, 3)
+
+    C_matrix_to(gamma, Cm)
+    mm_to(M, mm_to(se2.dL_to(f[:3], X_f), Cm, XC), B_v)  # X(f_g) = dL(f_g)
+    mm_to(M, dfY[:3, :], B_w)
+    for i in range(3):
+        for j in range(4):
+            B_w[i, j] = -B_w[i, j]
     Df_eta = dfY[3:, :]
-    Af_inv = A_eta_inv(eta_r + f[3:])
-    B = mm(B_v, mm(Af_inv, Df_eta)) + B_w
-    from_ref = np.empty(3)
-    pg = np.empty(3)
+    eta_f[0] = eta_r[0] + f[3]
+    eta_f[1] = eta_r[1] + f[4]
+    A_eta_inv_to(eta_f, Af_inv)
+    mm_to(B_v, mm_to(Af_inv, Df_eta, AD), B)
+    for i in range(3):
+        for j in range(4):
+            B[i, j] = B[i, j] + B_w[i, j]
     pg[0] = -(v_r[0] - g_t[1] * v_r[2])
     pg[1] = -(v_r[1] + g_t[0] * v_r[2])
     pg[2] = -v_r[2]
-    P_eta = np.zeros(2)
     if full > 0.5:
-        from_ref[:] = pg - mv(se2.dL(z_g), mv(dfe[:3, :], eta_r_dot))
-        P_eta[:] = -eta_r_dot - mv(dfe[3:, :], eta_r_dot)
+        mv_to(dL_z, mv_to(dfe[:3, :], eta_r_dot, r3), s3)
+        mv_to(dfe[3:, :], eta_r_dot, r2)
+        for i in range(3):
+            from_ref[i] = pg[i] - s3[i]
+        for i in range(2):
+            P_eta[i] = -eta_r_dot[i] - r2[i]
     else:
         from_ref[:] = pg
-    P = mv(dR_, from_ref) - mv(B_v, mv(Af_inv, P_eta))
-    rhs = k_g * z_g + P
-    omega = -mv(B.T, solve_spd3(mmt(B), rhs))
-    v = mv(A_eta_inv(eta), mv(Df_eta, omega) - P_eta - k_eta * z_eta)
-    phi_dot = mv(A_phi(phi), v)
+        P_eta[:] = 0.0
+    mv_to(dR_, from_ref, r3)
+    mv_to(B_v, mv_to(Af_inv, P_eta, r2), s3)
+    for i in range(3):
+        P[i] = r3[i] - s3[i]
+        rhs[i] = k_g * z_g[i] + P[i]
+    solve_spd3_to(mmt_to(B, BBt), rhs, sol)
+    mv_to(B.T, sol, omega)
+    for i in range(4):
+        omega[i] = -omega[i]
+    mv_to(Df_eta, omega, r2)
+    for i in range(2):
+        q2[i] = r2[i] - P_eta[i] - k_eta * z_eta[i]
+    mv_to(A_eta_inv_to(eta, A_inv), q2, v)
+    mv_to(A_phi_to(phi, A_p), v, phi_dot)
     out[O_CMD : O_CMD + 2] = phi_dot
     out[O_V : O_V + 2] = v
     out[O_OMEGA : O_OMEGA + 4] = omega
@@ -143,7 +214,9 @@ def control_law(g, phi, g_r, v_r, eta_r, eta_r_dot, theta3, Q, cp, out):
     out[O_XI : O_XI + 3] = g_t
     out[O_XI + 3 : O_XI + 5] = eta_t
     out[O_ALPHA] = theta3
-    out[O_ALPHA + 1 : O_ALPHA + 10] = Q.ravel()
+    for i in range(3):
+        for j in range(3):
+            out[O_ALPHA + 1 + 3 * i + j] = Q[i, j]
 
 
 @jit
@@ -159,11 +232,25 @@ def advance_alpha(alpha, omega, dt):
     dt : float
         Hold time, s.
     """
+    ws = np.empty(3 + 6 * 9)
+    w, at = take(ws, 0, 3)
+    Q, at = take2(ws, at, 3, 3)
+    E, at = take2(ws, at, 3, 3)
+    QE, at = take2(ws, at, 3, 3)
+    Qn, at = take2(ws, at, 3, 3)
+    S1, at = take2(ws, at, 3, 3)
+    S2, at = take2(ws, at, 3, 3)
     th = alpha[0] + omega[0] * dt
     alpha[0] = se2.wrap_angle(th)
-    Q = alpha[1:10].copy().reshape((3, 3))
-    Qn = reorthonormalize(mm(Q, expm(omega[1:4] * dt)))
-    alpha[1:10] = Qn.ravel()
+    for i in range(3):
+        w[i] = omega[1 + i] * dt
+        for j in range(3):
+            Q[i, j] = alpha[1 + 3 * i + j]
+    mm_to(Q, expm_to(w, E, S1, S2), QE)
+    reorthonormalize_to(QE, Qn, S1, S2)
+    for i in range(3):
+        for j in range(3):
+            alpha[1 + 3 * i + j] = Qn[i, j]
 
 
 @jit
@@ -174,7 +261,7 @@ def control_step(t, meas, g_r, v_r, eta_r, eta_r_dot, cp, alpha, dt, out):
     ``meas`` is a plant measurement (g, phi, phi_dot); t is not used (the law is autonomous
     given the reference).
     """
-    Q = alpha[1:10].copy().reshape((3, 3))
+    Q = alpha[1:10].reshape((3, 3))  # a view: alpha changes only after the law has run
     control_law(meas[0:3], meas[3:5], g_r, v_r, eta_r, eta_r_dot, alpha[0], Q, cp, out)
     advance_alpha(alpha, out[O_OMEGA : O_OMEGA + 4], dt)
 
@@ -182,7 +269,8 @@ def control_step(t, meas, g_r, v_r, eta_r, eta_r_dot, cp, alpha, dt, out):
 @jit
 def _z_and_jacobian(g, eta, g_r, eta_r, theta3, Q, cp):
     """z and dz/d(omega) with plant and reference frozen: J = [B_w; -d_alpha f_eta Y]."""
-    _, _, _, dfY, _, z_g, z_eta, _, M = _error_terms(g, eta, g_r, eta_r, theta3, Q, cp)
+    ws = np.empty(_N_ERROR_WORK + N_TRANSVERSE_WORK)
+    _, _, _, dfY, _, z_g, z_eta, _, M, _, _ = _error_terms(g, eta, g_r, eta_r, theta3, Q, cp, ws)
     z = np.empty(5)
     z[:3] = z_g
     z[3:] = z_eta

@@ -20,17 +20,17 @@ import math
 
 import numpy as np
 
-from snakectl.kinematics.error_system import flow_jacobians
-from snakectl.lie.jit import jit
-from snakectl.lie.linalg import mm, mv
+from snakectl.kinematics.error_system import flow_jacobians_to
+from snakectl.lie.jit import jit, jit_inline
+from snakectl.lie.linalg import mm_to, mv_to, take, take2
 
 #: Number of entries in the packed parameter vector of :meth:`~snakectl.control.tf.spec.TFSpec.packed`.
 N_TF_PARAMS = 6
 
 
-@jit
-def tau(theta3, prm):
-    """tau(theta3) of Section V and its derivative.
+@jit_inline
+def tau_to(theta3, prm, val, der):
+    """tau(theta3) of Section V and its derivative, written into val and der.
 
     Parameters
     ----------
@@ -38,18 +38,18 @@ def tau(theta3, prm):
         First component of alpha, rad.
     prm : ndarray, shape (6,)
         :meth:`~snakectl.control.tf.spec.TFSpec.packed`.
+    val, der : ndarray, shape (5,)
+        Written: the value and the derivative in theta3 (per rad).
 
     Returns
     -------
-    value, derivative : ndarray, shape (5,)
+    val, der : ndarray, shape (5,)
     """
     e, e31, e32 = prm[0], prm[1], prm[2]
     s = math.sin(theta3)
     c = math.cos(theta3)
     k4 = e * e * e * e31 * e31 * e32 / 3.0
     k5 = e * e * e * e31 * e32 * e32 / 3.0
-    val = np.empty(5)
-    der = np.empty(5)
     val[0] = e * e31 * s
     val[1] = e * e32 * c
     val[2] = 0.0
@@ -64,22 +64,28 @@ def tau(theta3, prm):
 
 
 @jit
-def _nu_of_columns(q1, q3, prm):
-    """nu as the linear function of Q's first and third columns that it is."""
+def tau(theta3, prm):
+    """tau(theta3) of Section V and its derivative (:func:`tau_to`), as new arrays of shape (5,)."""
+    return tau_to(theta3, prm, np.empty(5), np.empty(5))
+
+
+@jit_inline
+def _nu_of_columns(q10, q11, q12, q30, q31, prm, out):
+    """nu as the linear function of Q's first column (q10, q11, q12) and the first two entries
+    of its third column (q30, q31) that it is, written into out."""
     e, e54, d2, d3 = prm[0], prm[3], prm[4], prm[5]
     h = e * e * e * e54 * e54 / 2.0
-    out = np.empty(5)
-    out[0] = e * e54 * q1[0]
-    out[1] = e * e54 * d2 * q1[1]
-    out[2] = e * e * e54 * d3 * q1[2]
-    out[3] = -h * d3 * q3[1]
-    out[4] = h * d2 * d3 * q3[0]
-    return out
+    out[0] = e * e54 * q10
+    out[1] = e * e54 * d2 * q11
+    out[2] = e * e * e54 * d3 * q12
+    out[3] = -h * d3 * q31
+    out[4] = h * d2 * d3 * q30
 
 
-@jit
-def nu(Q, prm):
-    """nu(Q) of Section V and its derivatives along ``Q skew(e_k)``, k = 1, 2, 3.
+@jit_inline
+def nu_to(Q, prm, val, der):
+    """nu(Q) of Section V and its derivatives along ``Q skew(e_k)``, k = 1, 2, 3, written into
+    val and der.
 
     Parameters
     ----------
@@ -87,26 +93,90 @@ def nu(Q, prm):
         Rotation part of alpha.
     prm : ndarray, shape (6,)
         :meth:`~snakectl.control.tf.spec.TFSpec.packed`.
+    val : ndarray, shape (5,)
+        Written: the value.
+    der : ndarray, shape (5, 3)
+        Written: column k is d/ds nu(Q expm(s skew(e_k))) at s = 0.
 
     Returns
     -------
-    value : ndarray, shape (5,)
-    derivative : ndarray, shape (5, 3)
-        Column k is d/ds nu(Q expm(s skew(e_k))) at s = 0.
+    val, der
     """
-    val = _nu_of_columns(Q[:, 0], Q[:, 2], prm)
-    der = np.empty((5, 3))
-    zero = np.zeros(3)
+    _nu_of_columns(Q[0, 0], Q[1, 0], Q[2, 0], Q[0, 2], Q[1, 2], prm, val)
     # (Q skew(e_k))[:, j] = Q (e_k x e_j): the first and third columns move as follows.
-    der[:, 0] = _nu_of_columns(zero, -Q[:, 1], prm)
-    der[:, 1] = _nu_of_columns(-Q[:, 2], Q[:, 0], prm)
-    der[:, 2] = _nu_of_columns(Q[:, 1], zero, prm)
+    _nu_of_columns(0.0, 0.0, 0.0, -Q[0, 1], -Q[1, 1], prm, der[:, 0])
+    _nu_of_columns(-Q[0, 2], -Q[1, 2], -Q[2, 2], Q[0, 0], Q[1, 0], prm, der[:, 1])
+    _nu_of_columns(Q[0, 1], Q[1, 1], Q[2, 1], 0.0, 0.0, prm, der[:, 2])
     return val, der
 
 
 @jit
+def nu(Q, prm):
+    """nu(Q) of Section V and its derivatives (:func:`nu_to`), as new arrays of shapes (5,) and (5, 3)."""
+    return nu_to(Q, prm, np.empty(5), np.empty((5, 3)))
+
+
+#: Workspace entries :func:`transverse_to` needs.
+N_TRANSVERSE_WORK = 4 * 5 + 15 + 5 + 2 * (25 + 25 + 10) + 15  # the views taken below, in order
+
+
+@jit
+def transverse_to(theta3, Q, eta_r, gamma, prm, f, dfY, df_eta_r, ws):
+    """The transverse function and its derivatives, all in closed form, written into f, dfY
+    and df_eta_r with the flat workspace ws (at least :data:`N_TRANSVERSE_WORK` entries).
+
+    Parameters
+    ----------
+    theta3 : float
+        Angle component of alpha, rad.
+    Q : ndarray, shape (3, 3)
+        Rotation component of alpha.
+    eta_r : ndarray, shape (2,)
+        Reference shape.
+    gamma : float
+        gamma*, rad.
+    prm : ndarray, shape (6,)
+        :meth:`~snakectl.control.tf.spec.TFSpec.packed`.
+    f : ndarray, shape (5,)
+        Written: ``(f_g, f_eta)``, a point of SE(2) x R^2 (m, m, rad, -, -).
+    dfY : ndarray, shape (5, 4)
+        Written: ``d_alpha f Y(alpha)``, the rate of f per unit of omega.
+    df_eta_r : ndarray, shape (5, 2)
+        Written: ``d_eta_r f``.
+    ws : ndarray, shape (>= N_TRANSVERSE_WORK,)
+        Scratch.
+    """
+    a_nu, at = take(ws, 0, 5)
+    zero5, at = take(ws, at, 5)
+    a_tau, at = take(ws, at, 5)
+    dtau, at = take(ws, at, 5)
+    dnu, at = take2(ws, at, 5, 3)
+    xi1, at = take(ws, at, 5)
+    jx1, at = take2(ws, at, 5, 5)
+    ja1, at = take2(ws, at, 5, 5)
+    je1, at = take2(ws, at, 5, 2)
+    jx2, at = take2(ws, at, 5, 5)
+    ja2, at = take2(ws, at, 5, 5)
+    je2, at = take2(ws, at, 5, 2)
+    ja1_dnu, at = take2(ws, at, 5, 3)
+    zero5[:] = 0.0
+    nu_to(Q, prm, a_nu, dnu)
+    flow_jacobians_to(a_nu, zero5, eta_r, gamma, xi1, jx1, ja1, je1)
+    tau_to(theta3, prm, a_tau, dtau)
+    flow_jacobians_to(a_tau, xi1, eta_r, gamma, f, jx2, ja2, je2)
+    mv_to(ja2, dtau, dfY[:, 0])
+    mm_to(ja1, dnu, ja1_dnu)
+    mm_to(jx2, ja1_dnu, dfY[:, 1:])
+    mm_to(jx2, je1, df_eta_r)
+    for i in range(5):
+        for j in range(2):
+            df_eta_r[i, j] = je2[i, j] + df_eta_r[i, j]
+    return f, dfY, df_eta_r
+
+
+@jit
 def transverse(theta3, Q, eta_r, gamma, prm):
-    """The transverse function and its derivatives, all in closed form.
+    """The transverse function and its derivatives (:func:`transverse_to`), as new arrays.
 
     Parameters
     ----------
@@ -130,16 +200,17 @@ def transverse(theta3, Q, eta_r, gamma, prm):
     df_eta_r : ndarray, shape (5, 2)
         ``d_eta_r f``.
     """
-    zero5 = np.zeros(5)
-    a_nu, dnu = nu(Q, prm)
-    xi1, _, ja1, je1 = flow_jacobians(a_nu, zero5, eta_r, gamma)
-    a_tau, dtau = tau(theta3, prm)
-    f, jx2, ja2, je2 = flow_jacobians(a_tau, xi1, eta_r, gamma)
-    dfY = np.empty((5, 4))
-    dfY[:, 0] = mv(ja2, dtau)
-    dfY[:, 1:] = mm(jx2, mm(ja1, dnu))
-    df_eta_r = je2 + mm(jx2, je1)
-    return f, dfY, df_eta_r
+    return transverse_to(
+        theta3,
+        Q,
+        eta_r,
+        gamma,
+        prm,
+        np.empty(5),
+        np.empty((5, 4)),
+        np.empty((5, 2)),
+        np.empty(N_TRANSVERSE_WORK),
+    )
 
 
-__all__ = ["N_TF_PARAMS", "nu", "tau", "transverse"]
+__all__ = ["N_TF_PARAMS", "N_TRANSVERSE_WORK", "nu", "nu_to", "tau", "tau_to", "transverse", "transverse_to"]
