@@ -44,7 +44,14 @@ def test_non_slip_holds_at_this_time_scale(runs):
     """The scenario's time scale is the smallest tried at which, with mu = 1, the worst wheel's
     lateral slip RMS stays under 0.5 % of the mid-segment speed and no wheel lifts off."""
     scen, _, plant, _, _ = runs
-    s = slip_summary(plant.slip_log(), plant.layout, plant.spec.wheel_radius, plant.weight_n / 6, scen.gamma)
+    s = slip_summary(
+        plant.slip_log(),
+        plant.layout,
+        plant.spec.wheel_radius,
+        plant.weight_n / 6,
+        scen.gamma,
+        plant.spec.friction,
+    )
     assert s["worst_wheel_lateral_rms_pct"] < 0.5, s["worst_wheel_lateral_rms_pct"]
     assert s["liftoff_fraction_max"] == 0.0, s["liftoff_fraction_max"]
     assert plant.liftoff_fraction().max() == 0.0, plant.liftoff_fraction()  # at every physics step

@@ -77,7 +77,7 @@ def test_slip_is_zero_when_rolling_and_equals_an_imposed_side_velocity(plant):
         p.data.qvel[ix.wheel_dof] = 0.2 / r
 
     log = _log_after_forward(plant, roll_straight)
-    s = slip_series(log, plant.layout, r)
+    s = slip_series(log, plant.layout, r, plant.spec.friction)
     np.testing.assert_allclose(s["lateral"], 0.0, atol=1e-9)
     np.testing.assert_allclose(s["rolling"], 0.0, atol=1e-9)
     assert s["speed"][0] == pytest.approx(0.2, rel=1e-9)
@@ -88,7 +88,7 @@ def test_slip_is_zero_when_rolling_and_equals_an_imposed_side_velocity(plant):
         p.data.qvel[ix.root_dof : ix.root_dof + 3] = 0.1 * y
 
     log = _log_after_forward(plant, slide_sideways)
-    s = slip_series(log, plant.layout, r)
+    s = slip_series(log, plant.layout, r, plant.spec.friction)
     # every wheel slides at 0.1 m/s across the mid axle; outer axles at their own angle
     assert abs(s["axle_lateral"][0, 1]) == pytest.approx(0.1, rel=1e-9)
     mid = [WHEEL_ORDER.index("mid_left"), WHEEL_ORDER.index("mid_right")]
@@ -100,7 +100,7 @@ def test_wheel_loads_at_rest_add_up_to_the_weight(plant):
     plant.reset(np.zeros(3), nominal_stance(GAMMA))
     for _ in range(200):
         plant.step(np.zeros(2), 0.001)
-    s = slip_series(plant.slip_log()[-50:], plant.layout, plant.spec.wheel_radius)
+    s = slip_series(plant.slip_log()[-50:], plant.layout, plant.spec.wheel_radius, plant.spec.friction)
     weight = float(np.sum(plant.model.body_mass)) * 9.81
     assert np.sum(s["normal"][-1]) == pytest.approx(weight, rel=1e-3)
     assert np.all(s["found"][-1])
@@ -113,7 +113,7 @@ def test_slow_open_loop_undulation_rolls_without_slip():
     run, _, pl, _ = simulate_scenario(scen)
     assert run.completed, run.stop_message
     weight = float(np.sum(pl.model.body_mass)) * 9.81
-    s = slip_summary(pl.slip_log(), pl.layout, pl.spec.wheel_radius, weight / 6, GAMMA)
+    s = slip_summary(pl.slip_log(), pl.layout, pl.spec.wheel_radius, weight / 6, GAMMA, pl.spec.friction)
     assert s["speed_rms_m_s"] > 0.05  # it does move
     assert s["worst_wheel_lateral_rms_pct"] < 0.2, s["worst_wheel_lateral_rms_pct"]
     assert s["replay_drift"]["path_length_m"] > 3.0

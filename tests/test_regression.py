@@ -18,10 +18,12 @@ from snakectl.io.run import run_scenario
 from conftest import RERUN, RERUN_ENV, ROOT, SCENARIOS
 
 ENV = RERUN_ENV
-#: Per scenario, the summary's numbers (completed, stop, initial state, metrics, margins) as the
-#: commit before the restructuring into layers computed them; refactors must keep them bit for
-#: bit. (Recorded on x86_64 with the pinned kernels; a deliberate change of behaviour records
-#: them again and says why.)
+#: Per scenario, the summary's numbers (completed, stop, initial state, metrics, margins);
+#: refactors must keep them bit for bit. (Recorded on x86_64 with the pinned kernels; a
+#: deliberate change of behaviour records them again and says why. Last recorded when the
+#: metrics began to be folded in chunk by chunk: the decay rates and the rate-tracking RMS moved
+#: by rounding, <= 1e-14 relative, and a run stopped on a near-singular shape now includes the
+#: sample the stop was detected on; every other number is unchanged.)
 BASELINE = json.loads((Path(__file__).with_name("data") / "scenario_metrics.json").read_text())
 BASELINE_KEYS = ("completed", "stop_reason", "duration_s", "initial", "metrics", "transversality_along_run")
 

@@ -68,8 +68,14 @@ def test_a_run_that_stops_keeps_its_record_and_says_why(tmp_path):
     assert 0.0 < s["duration_s"] < 20.0
     assert str(round(s["duration_s"], 2))[:3] in s["stop_message"]
     ts = np.load(tmp_path / "r" / "timeseries.npz")
-    assert ts["t"][-1] <= s["duration_s"] + 1e-9
-    assert np.all(np.isfinite(ts["z_norm"]))
+    assert ts["t"][-1] == s["duration_s"]
+    # the last sample is the one the stop was detected on: its shape is inside the margin, the
+    # controller was not evaluated there, and the metrics include it
+    phi = ts["phi"][-1]
+    assert abs(phi[0] - phi[1]) < 0.6 or max(abs(phi)) > np.pi - 0.6
+    assert np.all(np.isfinite(ts["z_norm"][:-1])) and np.isnan(ts["z_norm"][-1])
+    m = s["metrics"]
+    assert m["phi_gap_min_rad"] <= abs(phi[0] - phi[1]) and m["phi_abs_max_rad"] >= max(abs(phi))
 
 
 def test_check_names_a_violated_bound_and_fails(tmp_path):

@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from snakectl.plants.mujoco.model import SEGMENTS as SEGMENT_ORDER
-from snakectl.plants.mujoco.model import WHEELS as WHEEL_ORDER
+from snakectl.plants.mujoco.spec import SEGMENTS as SEGMENT_ORDER
+from snakectl.plants.mujoco.spec import WHEELS as WHEEL_ORDER
 
 #: A wheel whose normal force is below this share of its static load counts as lifted off.
 _LIFTOFF_SHARE = 0.01
@@ -82,13 +82,24 @@ def replay(t, g0, phi, phi_dot, gamma):
     return np.stack([x, y, th], axis=1), np.stack([vl, vth], axis=1)
 
 
-def slip_series(log, layout, wheel_radius):
+def slip_series(log, layout, wheel_radius, mu):
     """Per-sample slip quantities from a slip log.
+
+    Parameters
+    ----------
+    log : ndarray, shape (n, layout.width)
+    layout : the plant's slip-log layout
+    wheel_radius : float
+        m.
+    mu : float
+        Sliding friction coefficient of the wheel-floor contact: friction use is
+        ``|F_t| / (mu F_n)``, 1 on the friction cone.
 
     Returns
     -------
     dict of str to ndarray
-        ``lateral`` and ``rolling`` (n, 6) m/s, ``normal`` (n, 6) N, ``friction_use`` (n, 6),
+        ``lateral`` and ``rolling`` (n, 6) m/s, ``normal`` (n, 6) N, ``friction_use`` (n, 6)
+        (0 = no tangential force, 1 = at the cone, NaN without contact),
         ``found`` (n, 6) bool, ``axle_lateral`` (n, 3) m/s, ``speed`` (n,) m/s (P_c),
         ``v_measured`` (n, 2) (v_l m/s, v_theta rad/s).
     """
@@ -114,7 +125,7 @@ def slip_series(log, layout, wheel_radius):
         fn = np.maximum(-c[:, 3], 0.0)
         ft = np.hypot(c[:, 1], c[:, 2])
         normal[:, j] = np.where(found[:, j], fn, 0.0)
-        use[:, j] = np.where(found[:, j] & (fn > 1e-9), ft / np.maximum(fn, 1e-9), np.nan)
+        use[:, j] = np.where(found[:, j] & (fn > 1e-9), ft / (mu * np.maximum(fn, 1e-9)), np.nan)
     axle = np.empty((n, 3))
     for j, s in enumerate(SEGMENT_ORDER):
         v = log[:, col[f"linvel_axle_{s}"]]
@@ -136,7 +147,7 @@ def slip_series(log, layout, wheel_radius):
     }
 
 
-def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma):
+def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma, mu):
     """The ``metrics.slip`` block of a physics run's summary.
 
     Parameters
@@ -150,12 +161,14 @@ def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma):
         A wheel's share of the snake's weight at rest, N.
     gamma : float
         gamma*, rad.
+    mu : float
+        Sliding friction coefficient: friction use is ``|F_t| / (mu F_n)`` (1 = on the cone).
 
     Returns
     -------
     dict
     """
-    s = slip_series(log, layout, wheel_radius)
+    s = slip_series(log, layout, wheel_radius, mu)
     col = layout.columns
     t = log[:, col["t"]][:, 0]
     speed_rms = float(np.sqrt(np.mean(s["speed"] ** 2)))
@@ -220,15 +233,16 @@ def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma):
     }
 
 
-def physics_validation(plant, command, phi_dot, duration_s: float, record_rate_hz: float):
+def physics_validation(plant, command_stats: dict, duration_s: float, record_rate_hz: float):
     """The ``metrics.slip`` block of a physics run and the slip columns of its time series.
 
     Parameters
     ----------
     plant : MujocoPlant
         After the run (its slip log and lift-off counts).
-    command, phi_dot : ndarray, shape (n, 2)
-        The run's joint-rate commands and measured joint rates at the control instants, rad/s.
+    command_stats : dict
+        The statistics of the run's joint-rate commands over every control instant
+        (:meth:`snakectl.analysis.metrics.OnlineMetrics.command_stats`).
     duration_s : float
         The run's requested duration, s.
     record_rate_hz : float
@@ -243,7 +257,9 @@ def physics_validation(plant, command, phi_dot, duration_s: float, record_rate_h
     """
     log = plant.slip_log()
     spec = plant.spec
-    summary = slip_summary(log, plant.layout, spec.wheel_radius, plant.weight_n / 6.0, plant.gamma)
+    summary = slip_summary(
+        log, plant.layout, spec.wheel_radius, plant.weight_n / 6.0, plant.gamma, spec.friction
+    )
     # lift-off from every physics step (the slip log may be sparser)
     lifted = plant.liftoff_fraction()
     for w, frac in zip(summary["wheels"], lifted, strict=True):
@@ -251,12 +267,12 @@ def physics_validation(plant, command, phi_dot, duration_s: float, record_rate_h
     summary["liftoff_fraction_max"] = max(summary["liftoff_fraction_max"], float(lifted.max()))
     force = log[:, plant.layout.columns["act_force"]]
     summary["actuators"] = {
-        "command_saturated_fraction": float(np.mean(np.any(np.abs(command) >= spec.ctrl_limit, axis=1))),
+        "command_saturated_fraction": command_stats["command_saturated_fraction"],
         "force_saturated_fraction": float(np.mean(np.any(np.abs(force) >= 0.999 * spec.force_limit, axis=1))),
         "force_abs_max_n_m": float(np.abs(force).max()) if force.size else None,
-        "rate_tracking_error_rms_rad_s": float(np.sqrt(np.nanmean((phi_dot - command) ** 2))),
+        "rate_tracking_error_rms_rad_s": command_stats["rate_tracking_error_rms_rad_s"],
     }
-    series = slip_series(log, plant.layout, spec.wheel_radius)
+    series = slip_series(log, plant.layout, spec.wheel_radius, spec.friction)
     t = log[:, plant.layout.columns["t"]][:, 0]
     stride = max(1, round(t.size / max(1.0, duration_s * record_rate_hz)))
     sel = slice(0, None, stride)

@@ -2,10 +2,14 @@
 
 Figures are drawn from recorded samples only; nothing here computes control or physics beyond
 placing the snake's parts from (g, phi) with :func:`snakectl.kinematics.snake.segment_poses`.
+A long run is drawn from its min-max envelope (:func:`envelope`: per pixel-wide bin of time, the
+lowest and the highest sample), which looks the same at the figure's resolution and keeps every
+extreme, and its paths from every k-th sample up to :data:`PATH_POINTS`.
 """
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import matplotlib
@@ -18,6 +22,50 @@ from snakectl.kinematics.snake import segment_poses
 from snakectl.plants.base import Geometry
 
 _DPI = 130
+#: Time bins of a plotted series: more than the figures' width in pixels (8 in x 130 dpi).
+ENVELOPE_BINS = 2000
+#: Most points of a drawn x-y path.
+PATH_POINTS = 20000
+
+
+def envelope(t, y, bins: int = ENVELOPE_BINS):
+    """The min-max envelope of a series for drawing: (t, y) if short, else per time bin the
+    samples of the lowest and the highest y, in time order (NaNs ignored).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        s.
+    y : ndarray, shape (n,)
+    bins : int
+
+    Returns
+    -------
+    t, y : ndarray, shape (m,), m <= max(n, 2 bins)
+    """
+    t, y = np.asarray(t), np.asarray(y, float)
+    n = t.size
+    if n <= 2 * bins:
+        return t, y
+    edges = np.linspace(0, n, bins + 1).astype(int)
+    keep = []
+    for a, b in itertools.pairwise(edges):
+        seg = y[a:b]
+        if not np.any(np.isfinite(seg)):
+            keep.append(a)
+            continue
+        lo, hi = a + int(np.nanargmin(seg)), a + int(np.nanargmax(seg))
+        keep += [min(lo, hi), max(lo, hi)]
+    idx = np.unique(np.array(keep))
+    return t[idx], y[idx]
+
+
+def _thin(*arrays, most: int = PATH_POINTS):
+    """Every k-th row of each array (and the last), for at most ``most`` points."""
+    n = len(arrays[0])
+    k = max(1, -(-n // most))
+    idx = np.unique(np.append(np.arange(0, n, k), n - 1))
+    return [a[idx] for a in arrays]
 
 
 def _breaklines(ax, breakpoints):
@@ -30,7 +78,7 @@ def figure_z_norm(t, z_norm, breakpoints, path: Path) -> Path:
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for ax in (a1, a2):
         _breaklines(ax, breakpoints)
-        ax.plot(t, z_norm, color="C0", lw=1.0)
+        ax.plot(*envelope(t, z_norm), color="C0", lw=1.0)
         ax.grid(alpha=0.3)
     a1.set_ylabel("||z||")
     a2.set_yscale("log")
@@ -78,11 +126,17 @@ def _draw_frame(ax, g, color, scale=0.35):
 def figure_paths(
     t, g, g_r, phi, gamma, path: Path, every_s: float = 10.0, geometry: Geometry | None = None
 ) -> Path:
-    """Fig. 3: reference and robot x-y paths, with the snake and g_r drawn every 10 s."""
+    """Fig. 3: reference and robot x-y paths, with the snake and g_r drawn every 10 s (every
+    longer round interval on a long run, so that at most 13 snakes are drawn)."""
     geometry = Geometry() if geometry is None else geometry
+    if t[-1] > 12 * every_s:
+        every_s = float(10 ** np.ceil(np.log10(t[-1] / 12)))
+        every_s *= 0.5 if t[-1] / (0.5 * every_s) <= 12 else 1.0
     fig, ax = plt.subplots(figsize=(8, 7))
-    ax.plot(g_r[:, 0], g_r[:, 1], ":", color="C3", lw=1.5, label="reference origin (x_r, y_r)")
-    ax.plot(g[:, 0], g[:, 1], "--", color="C0", lw=1.0, label="robot P_c (x, y)")
+    (gr_path,) = _thin(g_r)
+    (g_path,) = _thin(g)
+    ax.plot(gr_path[:, 0], gr_path[:, 1], ":", color="C3", lw=1.5, label="reference origin (x_r, y_r)")
+    ax.plot(g_path[:, 0], g_path[:, 1], "--", color="C0", lw=1.0, label="robot P_c (x, y)")
     snaps = np.arange(0.0, t[-1] + 1e-9, every_s)
     cmap = plt.get_cmap("viridis")
     for i, ts in enumerate(snaps):
@@ -109,10 +163,10 @@ def figure_shape(t, phi, phi_r, breakpoints, path: Path) -> Path:
     """Fig. 4: reference and actual joint angles against time."""
     fig, ax = plt.subplots(figsize=(8, 4.5))
     _breaklines(ax, breakpoints)
-    ax.plot(t, phi[:, 0], color="C0", lw=0.8, label="phi_1")
-    ax.plot(t, phi[:, 1], color="C1", lw=0.8, label="phi_2")
-    ax.plot(t, phi_r[:, 0], color="C0", lw=2.0, ls="--", label="phi_r1")
-    ax.plot(t, phi_r[:, 1], color="C1", lw=2.0, ls="--", label="phi_r2")
+    ax.plot(*envelope(t, phi[:, 0]), color="C0", lw=0.8, label="phi_1")
+    ax.plot(*envelope(t, phi[:, 1]), color="C1", lw=0.8, label="phi_2")
+    ax.plot(*envelope(t, phi_r[:, 0]), color="C0", lw=2.0, ls="--", label="phi_r1")
+    ax.plot(*envelope(t, phi_r[:, 1]), color="C1", lw=2.0, ls="--", label="phi_r2")
     for y in (np.pi, -np.pi):
         ax.axhline(y, color="r", lw=0.8, ls=":")
     ax.set_xlabel("t (s)")
@@ -143,4 +197,4 @@ def write_figures(result, gamma: float, geometry: Geometry, breakpoints, out: Pa
     return [*files, "fig3_paths.png", "fig4_shape.png"]
 
 
-__all__ = ["figure_paths", "figure_shape", "figure_z_norm", "write_figures"]
+__all__ = ["envelope", "figure_paths", "figure_shape", "figure_z_norm", "write_figures"]

@@ -1,8 +1,10 @@
 """Rerun recordings of a run (timeline ``sim_time``).
 
 A recording receives samples that the run already holds; it computes no physics or control.
-Everything is sent column-wise (``send_columns``), one call per entity, so that writing a
-recording costs a small fraction of the run. One ``_log_*`` function per stream:
+Everything is sent column-wise (``send_columns``), one call per entity and block of
+:data:`BLOCK` samples, each block flushed to the file before the next is built, so that writing
+a recording costs a small fraction of the run and its memory does not grow with the run's
+length. One ``_log_*`` function per stream:
 
 * ``world/snake/{tail,mid,head}``: segment poses (transforms) with a capsule each, sized from
   the plant's geometry; ``world/snake/wheels``: the six wheels; ``world/snake/trail`` and
@@ -28,7 +30,7 @@ import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
 from snakectl.plants.base import Geometry
-from snakectl.plants.mujoco.model import SEGMENTS, WHEELS
+from snakectl.plants.mujoco.spec import SEGMENTS, WHEELS
 
 _COLORS = {"tail": (90, 160, 230), "mid": (240, 170, 60), "head": (110, 200, 120)}
 _REFERENCE_RED = (230, 60, 60)
@@ -74,13 +76,37 @@ def _flat(xy, z=0.0):
     return np.column_stack([xy, np.full(len(xy), z)])
 
 
-class _Log:
-    """The recording stream and its time index."""
+#: Most points of a whole path drawn as one line (the per-sample trail keeps every sample).
+PATH_POINTS = 50000
 
-    def __init__(self, rec: rr.RecordingStream, t):
+
+def _path(xy):
+    """A whole path as 3-D points, every k-th sample (and the last) up to :data:`PATH_POINTS`."""
+    k = max(1, -(-len(xy) // PATH_POINTS))
+    return _flat(np.concatenate([xy[::k], xy[-1:]]) if k > 1 else xy)
+
+
+#: Samples per block of a recording (the memory of writing one is bounded by a block's).
+BLOCK = 5000
+
+
+class _Log:
+    """The recording stream and the time index of the block being written.
+
+    ``first``: this is the first block (static data, such as names and whole paths, is logged
+    with it); ``whole``: the run's whole time series, for the static paths.
+    """
+
+    def __init__(self, rec: rr.RecordingStream, t, whole: dict, first: bool):
         self.rec = rec
         self.n = len(t)
         self.index = [rr.TimeColumn("sim_time", duration=np.asarray(t, float))]
+        self.whole = whole
+        self.first = first
+
+    def static(self, entity, archetype):
+        if self.first:
+            self.rec.log(entity, archetype, static=True)
 
     def scalars(self, entity, values, names=None, index=None):
         v = np.asarray(values, float)
@@ -88,7 +114,7 @@ class _Log:
             v = v[:, None]
         self.rec.send_columns(entity, indexes=index or self.index, columns=rr.Scalars.columns(scalars=v))
         if names is not None:
-            self.rec.log(entity, rr.SeriesLines(names=list(names)), static=True)
+            self.static(entity, rr.SeriesLines(names=list(names)))
 
 
 def _log_segments(log: _Log, ts, gamma, geo: Geometry):
@@ -106,7 +132,7 @@ def _log_segments(log: _Log, ts, gamma, geo: Geometry):
                 translation=_flat(centre, geo.wheel_radius), quaternion=_yaw_quat(yaw)
             ),
         )
-        log.rec.log(
+        log.static(
             f"world/snake/{name}/body",
             rr.Capsules3D(
                 lengths=[lengths[name]],
@@ -115,7 +141,6 @@ def _log_segments(log: _Log, ts, gamma, geo: Geometry):
                 quaternions=[along_x],
                 colors=[_COLORS[name]],
             ),
-            static=True,
         )
         n = np.stack([-np.sin(yaw), np.cos(yaw)], axis=-1) * (geo.track / 2)
         for side in (+1, -1):  # left, right: the order of WHEELS
@@ -146,10 +171,9 @@ def _log_snake_path(log: _Log, ts):
     log.rec.send_columns(
         "world/snake/trail", indexes=log.index, columns=rr.Points3D.columns(positions=_flat(g[:, :2]))
     )
-    log.rec.log(
+    log.static(
         "world/snake/path",
-        rr.LineStrips3D([_flat(g[:, :2])], colors=[_PATH_BLUE], radii=[0.005]),
-        static=True,
+        rr.LineStrips3D([_path(log.whole["g"][:, :2])], colors=[_PATH_BLUE], radii=[0.005]),
     )
 
 
@@ -161,21 +185,19 @@ def _log_reference(log: _Log, ts):
         indexes=log.index,
         columns=rr.Transform3D.columns(translation=_flat(gr[:, :2]), quaternion=_yaw_quat(gr[:, 2])),
     )
-    log.rec.log(
+    log.static(
         "world/reference/frame/axes",
         rr.Arrows3D(vectors=[[0.4, 0, 0], [0, 0.4, 0]], colors=[_REFERENCE_RED, (60, 200, 60)]),
-        static=True,
     )
-    log.rec.log(
+    log.static(
         "world/reference/path",
-        rr.LineStrips3D([_flat(gr[:, :2])], colors=[_REFERENCE_RED], radii=[0.01]),
-        static=True,
+        rr.LineStrips3D([_path(log.whole["g_r"][:, :2])], colors=[_REFERENCE_RED], radii=[0.01]),
     )
 
 
 def _log_target(log: _Log, ts):
     """The TF target g_r f_g, for controllers that have a transverse function f."""
-    if "f" not in ts or not np.any(np.isfinite(ts["f"])):
+    if "f" not in ts or not np.any(np.isfinite(log.whole["f"])):
         return
     gr, f = ts["g_r"], ts["f"]
     c, s = np.cos(gr[:, 2]), np.sin(gr[:, 2])
@@ -185,10 +207,9 @@ def _log_target(log: _Log, ts):
         indexes=log.index,
         columns=rr.Transform3D.columns(translation=_flat(target), quaternion=_yaw_quat(gr[:, 2] + f[:, 2])),
     )
-    log.rec.log(
+    log.static(
         "world/target/axes",
         rr.Arrows3D(vectors=[[0.3, 0, 0], [0, 0.3, 0]], colors=[_TARGET_MAGENTA, _TARGET_MAGENTA]),
-        static=True,
     )
 
 
@@ -223,17 +244,24 @@ def _log_transversality(log: _Log, ts):
         log.scalars("plots/transversality/gap", ts["tf_gap"])
 
 
-def _log_slip(log: _Log, ts):
-    """Per-wheel lateral slip, normal force and friction use of a physics run."""
+def _log_slip(rec: rr.RecordingStream, ts):
+    """Per-wheel lateral slip, normal force and friction use of a physics run (on the slip
+    log's own times), block by block."""
     if "slip_t" not in ts:
         return
-    index = [rr.TimeColumn("sim_time", duration=np.asarray(ts["slip_t"], float))]
-    for key, entity in (
-        ("slip_lateral", "lateral_m_s"),
-        ("slip_normal", "normal_n"),
-        ("slip_friction_use", "friction_use"),
-    ):
-        log.scalars(f"plots/slip/{entity}", ts[key], WHEELS, index=index)
+    t = np.asarray(ts["slip_t"], float)
+    for a in range(0, t.size, BLOCK):
+        part = {
+            k: ts[k][a : a + BLOCK] for k in ("slip_t", "slip_lateral", "slip_normal", "slip_friction_use")
+        }
+        log = _Log(rec, part["slip_t"], ts, first=a == 0)
+        for key, entity in (
+            ("slip_lateral", "lateral_m_s"),
+            ("slip_normal", "normal_n"),
+            ("slip_friction_use", "friction_use"),
+        ):
+            log.scalars(f"plots/slip/{entity}", part[key], WHEELS)
+        rec.flush()
 
 
 def _log_properties(rec: rr.RecordingStream, summary: dict, scenario_text: str):
@@ -292,16 +320,21 @@ def write_recording(
     path = Path(path)
     rec = rr.RecordingStream("snakectl", recording_id=f"{summary['scenario']}")
     rec.save(str(path))
-    log = _Log(rec, ts["t"])
-    _log_segments(log, ts, gamma, geometry)
-    _log_snake_path(log, ts)
-    _log_reference(log, ts)
-    _log_target(log, ts)
-    _log_tracking_error(log, ts)
-    _log_shape(log, ts)
-    _log_rates(log, ts)
-    _log_transversality(log, ts)
-    _log_slip(log, ts)
+    n = len(ts["t"])
+    per_sample = {k: v for k, v in ts.items() if not k.startswith("slip_") and len(v) == n}
+    for a in range(0, n, BLOCK):
+        part = {k: v[a : a + BLOCK] for k, v in per_sample.items()}
+        log = _Log(rec, part["t"], ts, first=a == 0)
+        _log_segments(log, part, gamma, geometry)
+        _log_snake_path(log, part)
+        _log_reference(log, part)
+        _log_target(log, part)
+        _log_tracking_error(log, part)
+        _log_shape(log, part)
+        _log_rates(log, part)
+        _log_transversality(log, part)
+        rec.flush()  # the block is in the file: its memory is freed before the next is built
+    _log_slip(rec, ts)
     _log_properties(rec, summary, scenario_text)
     rec.send_blueprint(blueprint(ts))
     rec.flush()

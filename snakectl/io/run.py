@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from snakectl.analysis.metrics import heading_error, position_error, summary_metrics
+from snakectl.analysis.metrics import OnlineMetrics, heading_error, position_error
 from snakectl.analysis.slip import physics_validation
 from snakectl.io import figures
 from snakectl.io.errors import ScenarioError
@@ -68,8 +68,10 @@ def build_plant(scen: Scenario):
     return plant
 
 
-def simulate_scenario(scen: Scenario, progress=None, n_steps: int | None = None):
-    """Run a scenario's closed loop in memory.
+def simulate_scenario(
+    scen: Scenario, progress=None, n_steps: int | None = None, record_stride: int = 1, on_chunk=None
+):
+    """Run a scenario's closed loop.
 
     Parameters
     ----------
@@ -78,10 +80,15 @@ def simulate_scenario(scen: Scenario, progress=None, n_steps: int | None = None)
         ``progress(k, n)``.
     n_steps : int, optional
         Stop after this many control instants (default: the whole duration).
+    record_stride : int
+        Keep every ``record_stride``-th control sample and the last (default: all of them).
+    on_chunk : callable, optional
+        ``on_chunk(k0, chunk)`` with every chunk at the control rate (:mod:`snakectl.sim.record`).
 
     Returns
     -------
     result : RunResult
+        The kept samples.
     initial : dict
         The settled initial state (``g0``, ``phi0``) and how the controller was initialised
         (TF: ``alpha0``, ``z_norm0``).
@@ -101,6 +108,8 @@ def simulate_scenario(scen: Scenario, progress=None, n_steps: int | None = None)
         mode=scen.spec.control_mode,
         stop=scen.spec.stop,
         progress=progress,
+        record_stride=record_stride,
+        on_chunk=on_chunk,
     )
     return result, initial, plant, controller
 
@@ -115,13 +124,9 @@ def _versions() -> dict:
     return out
 
 
-def record_indices(result: RunResult, dt: float, rate_hz: float) -> np.ndarray:
-    """The control samples written at ``rate_hz`` (the last sample always included)."""
-    stride = max(1, round(1.0 / (rate_hz * dt)))
-    idx = np.arange(0, result.t.size, stride)
-    if idx[-1] != result.t.size - 1:
-        idx = np.append(idx, result.t.size - 1)
-    return idx
+def record_stride(dt: float, rate_hz: float) -> int:
+    """One control instant in this many is recorded at ``rate_hz`` (the last always is)."""
+    return max(1, round(1.0 / (rate_hz * dt)))
 
 
 def timeseries(result: RunResult, controller, idx: np.ndarray) -> dict[str, np.ndarray]:
@@ -151,6 +156,30 @@ def timeseries(result: RunResult, controller, idx: np.ndarray) -> dict[str, np.n
         raise ValueError(f"the {controller.name} controller's series reuse the names {clash}")
     ts.update(derived)
     return ts
+
+
+def _timing_kind(scen: Scenario, plant, controller) -> str:
+    """How the run's controller time was measured: ``per_evaluation`` (the Python loop times each
+    call), ``compiled_loop`` (controller and physics in one kernel: not separable) or
+    ``continuous`` (the RK4 kernel's time per law evaluation, integrator included)."""
+    if scen.spec.control_mode == "continuous":
+        return "continuous"
+    if hasattr(plant, "run_compiled") and controller.compiled() is not None:
+        return "compiled_loop"
+    return "per_evaluation"
+
+
+def _strict_json(value):
+    """The summary with every non-finite number as null: strict JSON, which every reader parses."""
+    if isinstance(value, dict):
+        return {k: _strict_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_strict_json(v) for v in value]
+    if isinstance(value, np.ndarray | np.generic):
+        return _strict_json(value.tolist())
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
 
 
 def _nanmin(a):
@@ -226,23 +255,32 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None) -> RunOu
         compile_s = time.perf_counter() - c0
         if on_start is not None:
             on_start()
-        result, init, plant, controller = simulate_scenario(scen, progress=progress)
+        rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows if a < scen.duration]
+        # every control sample is folded into the metrics as the loop runs; only the recorded
+        # ones are kept: memory follows outputs.record_rate_hz, not the duration
+        online = OnlineMetrics(rows, ctrl_limit=getattr(scen.spec.plant, "ctrl_limit", None))
+        result, init, plant, controller = simulate_scenario(
+            scen,
+            progress=progress,
+            record_stride=record_stride(scen.dt, scen.spec.outputs.record_rate_hz),
+            on_chunk=online,
+        )
     except KeyboardInterrupt:
         return _interrupted_before_start(scen, out)
-    rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows if a < scen.duration]
-    metrics = summary_metrics(result, rows)
-    idx = record_indices(result, scen.dt, scen.spec.outputs.record_rate_hz)
-    ts = timeseries(result, controller, idx)
+    metrics = online.result()
+    ts = timeseries(result, controller, slice(None))
     if hasattr(plant, "slip_log"):
         metrics["slip"], slip_ts = physics_validation(
-            plant, result.command, result.phi_dot, scen.duration, scen.spec.outputs.record_rate_hz
+            plant, online.command_stats(), scen.duration, scen.spec.outputs.record_rate_hz
         )
         ts.update(slip_ts)
     np.savez(out / "timeseries.npz", **ts)
     files = ["timeseries.npz"]
     if scen.spec.outputs.figures:
         files += figures.write_figures(result, scen.gamma, plant.geometry, [r[0] for r in rows[1:]], out)
-    ns = result.controller_ns[result.controller_ns > 0]
+    steps = online.samples
+    timing_kind = _timing_kind(scen, plant, controller)
+    ns = result.controller_ns[result.controller_ns > 0] if timing_kind == "per_evaluation" else np.empty(0)
     summary = {
         "scenario": scen.spec.name,
         "scenario_file": str(scen.path),
@@ -268,15 +306,20 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None) -> RunOu
         "timing": {
             "wall_s": result.wall_s,
             "compile_or_load_s": compile_s,
+            # the controller alone, timed around each evaluation, over the recorded instants;
+            # None where the loop runs controller and plant in one kernel
+            "controller_timing": timing_kind,
             "controller_us_median": float(np.median(ns)) / 1e3 if ns.size else None,
             "controller_us_p99": float(np.percentile(ns, 99)) / 1e3 if ns.size else None,
-            "steps": int(result.t.size),
+            "loop_us_per_control_step": 1e6 * result.wall_s / max(1, steps),
+            "steps": steps,
             "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
         },
         "files": files,
         "versions": _versions(),
         "command": " ".join(sys.argv),
     }
+    summary = _strict_json(summary)
     write_recording(out / "recording.rrd", summary, scen.text, ts, scen.gamma, plant.geometry)
     summary["files"].append("recording.rrd")
     tmp = out / "summary.json.tmp"
@@ -285,4 +328,4 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None) -> RunOu
     return RunOutcome(summary=summary, result=result, out_dir=out)
 
 
-__all__ = ["RunOutcome", "build_plant", "record_indices", "run_scenario", "simulate_scenario", "timeseries"]
+__all__ = ["RunOutcome", "build_plant", "record_stride", "run_scenario", "simulate_scenario", "timeseries"]

@@ -192,7 +192,16 @@ class Reference:
         t = np.asarray(t, dtype=float)
         if t.ndim != 1 or t.size == 0 or t[0] != 0.0 or np.any(np.diff(t) <= 0):
             raise ValueError("sample times must be increasing and start at 0")
-        knots = np.union1d(t, self.breakpoints[self.breakpoints < t[-1]])
+        return self.stream(limit).sample(t)
+
+    def stream(self, limit="right") -> ReferenceStream:
+        """A sampler of consecutive time grids: the chunks of a long run, in order, with the
+        numbers one :meth:`sample` of their concatenation would give (``limit``: see
+        :meth:`sample`)."""
+        return ReferenceStream(self, limit)
+
+    def _increments(self, knots):
+        """The position change over each knot interval, by Gauss-Legendre quadrature, m."""
         a, b = knots[:-1], knots[1:]
         mid, half = 0.5 * (a + b), 0.5 * (b - a)
         # evaluate each sub-interval inside the row its midpoint falls in
@@ -208,16 +217,60 @@ class Reference:
         c, s = np.cos(th), np.sin(th)
         vx = c * v[..., 0] - s * v[..., 1]
         vy = s * v[..., 0] + c * v[..., 1]
-        dx = half * (vx @ _GL_WEIGHTS)
-        dy = half * (vy @ _GL_WEIGHTS)
-        x = self.g0[0] + np.concatenate([[0.0], np.cumsum(dx)])
-        y = self.g0[1] + np.concatenate([[0.0], np.cumsum(dy)])
+        return half * (vx @ _GL_WEIGHTS), half * (vy @ _GL_WEIGHTS)
+
+
+class ReferenceStream:
+    """Samples a :class:`Reference` on consecutive time grids (:meth:`Reference.stream`).
+
+    The position g_r integrates v_r from t = 0: each grid continues the running sums of the
+    grids before it over the same knots, so that a run sampled chunk by chunk holds, bit for
+    bit, the reference of one sample over all its instants, in memory bounded by a chunk.
+    """
+
+    def __init__(self, reference: Reference, limit: str = "right"):
+        self.reference = reference
+        self.limit = limit
+        self._t_last = None  # last time sampled, s
+        self._sums = None  # running sums of the position increments there (x, y), m
+
+    def sample(self, t) -> ReferenceSamples:
+        """The reference at the times t, increasing, after those of the previous call (the first
+        call may start at any t >= 0).
+
+        Returns
+        -------
+        ReferenceSamples
+        """
+        ref = self.reference
+        t = np.asarray(t, dtype=float)
+        first = self._t_last is None
+        start = 0.0 if first else self._t_last
+        if (
+            t.ndim != 1
+            or t.size == 0
+            or t[0] < start
+            or (not first and t[0] == start)
+            or np.any(np.diff(t) <= 0)
+        ):
+            raise ValueError("sample times must be increasing and continue after the previous ones")
+        bp = ref.breakpoints
+        knots = np.union1d(np.concatenate([[start], t]), bp[(bp > start) & (bp < t[-1])])
+        dx, dy = ref._increments(knots)
+        if first:
+            sx = np.concatenate([[0.0], np.cumsum(dx)])
+            sy = np.concatenate([[0.0], np.cumsum(dy)])
+        else:  # the sums go on in the same order as one cumsum over all knots
+            sx = np.cumsum(np.concatenate([[self._sums[0]], dx]))
+            sy = np.cumsum(np.concatenate([[self._sums[1]], dy]))
         idx = np.searchsorted(knots, t)
-        g_r = np.stack([x[idx], y[idx], self.theta(t)], axis=1)
-        vel, _ = self.velocity(t, limit)
-        eta, eta_dot = self.shape(t, limit)
+        self._t_last = float(t[-1])
+        self._sums = (sx[idx[-1]], sy[idx[-1]])
+        g_r = np.stack([ref.g0[0] + sx[idx], ref.g0[1] + sy[idx], ref.theta(t)], axis=1)
+        vel, _ = ref.velocity(t, self.limit)
+        eta, eta_dot = ref.shape(t, self.limit)
         return ReferenceSamples(
-            t=t, g_r=g_r, v_r=vel, eta_r=eta, eta_r_dot=eta_dot, row=self.row_of(t, limit)
+            t=t, g_r=g_r, v_r=vel, eta_r=eta, eta_r_dot=eta_dot, row=ref.row_of(t, self.limit)
         )
 
 
@@ -252,4 +305,4 @@ def visited_shapes(reference: Reference, duration: float, step: float = 0.25, de
     return tt[idx], er[idx]
 
 
-__all__ = ["Reference", "ReferenceSamples", "Segment", "visited_shapes"]
+__all__ = ["Reference", "ReferenceSamples", "ReferenceStream", "Segment", "visited_shapes"]

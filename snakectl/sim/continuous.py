@@ -24,13 +24,16 @@ from snakectl.lie.jit import jit_signature
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE
 from snakectl.plants.kinematic import DET_FLOOR
 from snakectl.reference.table import Reference
+from snakectl.sim.record import CHUNK, Recorder
 from snakectl.sim.result import RunResult
 from snakectl.sim.stop import Stop, StopSpec, interrupted_stop
 
-_OK, _NEAR_SINGULAR, _NON_FINITE = 0, 1, 2
-#: Steps per call of the compiled kernel (the loop returns to Python between chunks for the
+# status of a kernel call: the stops found on a sample (its shape, its command) keep that sample;
+# those found inside a step (its last stage's shape, its end point) end the run after the last one
+_OK, _NEAR_SINGULAR, _NON_FINITE, _SINGULAR_IN_STEP, _NON_FINITE_IN_STEP = 0, 1, 2, 3, 4
+#: Steps per call of the compiled kernel (the loop returns to Python between calls for the
 #: progress bar and Ctrl-C).
-_CHUNK = 2000
+_KERNEL_STEPS = 2000
 #: Where the plant's part sits in the closed-loop state x = (g, phi, controller state).
 _X_G, _X_PHI, _X_CTRL = 0, 3, 5
 
@@ -47,17 +50,23 @@ _CHUNK_SIGNATURE = types.UniTuple(types.int64, 2)(
     *([_MAT] * 8),
     _VEC,
     types.float64,
+    types.int64,
     _MAT,
     _MAT,
 )
 
 
 @jit_signature(_CHUNK_SIGNATURE)
-def _run_chunk(rhs, project, X, k0, k1, dt, G, V, E, ED, GL, VL, EL, EDL, cp, margin, state_out, ctrl_out):
-    """RK4 steps k0 .. k1-1; returns (samples fully recorded so far, status).
+def _run_chunk(
+    rhs, project, X, k0, k1, dt, G, V, E, ED, GL, VL, EL, EDL, cp, margin, n_hold, state_out, ctrl_out
+):
+    """RK4 steps k0 .. k1-1 of a chunk (indices local to it); returns (samples fully recorded
+    so far, status).
 
-    Reference arrays: (G, V, E, ED) on the half-step grid (index 2k = t_k, right limits) and
-    (GL, VL, EL, EDL) on the step grid as left limits, for the last stage of each step.
+    Reference arrays: (G, V, E, ED) on the chunk's half-step grid (index 2k = t_k, right
+    limits) and (GL, VL, EL, EDL) at the ends of its steps as left limits (index k = t_{k+1}),
+    for the last stage of each step. Step k is taken while ``k + 1 < n_hold`` (no step after
+    the run's last instant).
     """
     nx = X.shape[0]
     out = np.empty(ctrl_out.shape[1])
@@ -67,7 +76,6 @@ def _run_chunk(rhs, project, X, k0, k1, dt, G, V, E, ED, GL, VL, EL, EDL, cp, ma
     k3v = np.empty(nx)
     k4v = np.empty(nx)
     Xs = np.empty(nx)
-    n = state_out.shape[0]
     for k in range(k0, k1):
         state_out[k, M_G : M_G + 3] = X[_X_G : _X_G + 3]
         state_out[k, M_PHI : M_PHI + 2] = X[_X_PHI : _X_PHI + 2]
@@ -81,7 +89,7 @@ def _run_chunk(rhs, project, X, k0, k1, dt, G, V, E, ED, GL, VL, EL, EDL, cp, ma
         ctrl_out[k, :] = out
         if not np.all(np.isfinite(out)):
             return k, _NON_FINITE
-        if k + 1 >= n:
+        if k + 1 >= n_hold:
             return k + 1, _OK
         Xs[:] = X + 0.5 * dt * k1v
         rhs(Xs, G[j + 1], V[j + 1], E[j + 1], ED[j + 1], cp, tmp, k2v)
@@ -89,12 +97,12 @@ def _run_chunk(rhs, project, X, k0, k1, dt, G, V, E, ED, GL, VL, EL, EDL, cp, ma
         rhs(Xs, G[j + 1], V[j + 1], E[j + 1], ED[j + 1], cp, tmp, k3v)
         Xs[:] = X + dt * k3v
         if abs(det_A_phi(Xs[_X_PHI : _X_PHI + 2])) < DET_FLOOR:
-            return k + 1, _NEAR_SINGULAR
-        rhs(Xs, GL[k + 1], VL[k + 1], EL[k + 1], EDL[k + 1], cp, tmp, k4v)
+            return k + 1, _SINGULAR_IN_STEP
+        rhs(Xs, GL[k], VL[k], EL[k], EDL[k], cp, tmp, k4v)
         X[:] = X + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
         project(X)
         if not np.all(np.isfinite(X)):
-            return k + 1, _NON_FINITE
+            return k + 1, _NON_FINITE_IN_STEP
     return k1, _OK
 
 
@@ -108,6 +116,8 @@ def run_continuous(
     n_steps: int,
     stop: StopSpec | None = None,
     progress=None,
+    record_stride: int = 1,
+    on_chunk=None,
 ) -> RunResult:
     """Integrate the continuous-time closed loop with RK4 at step dt.
 
@@ -129,75 +139,101 @@ def run_continuous(
     stop : StopSpec, optional
     progress : callable, optional
         ``progress(k, n)`` after each chunk.
+    record_stride : int
+        Keep every ``record_stride``-th sample, and the last (1: all of them).
+    on_chunk : callable, optional
+        ``on_chunk(k0, chunk)`` with every chunk at the full rate (:mod:`snakectl.sim.record`).
 
     Returns
     -------
     RunResult
         ``state[:, phi_dot]`` holds the instantaneous joint rate A_phi(phi) v; ``controller_ns``
         holds, per sample, the chunk's wall time divided by its four law evaluations per step.
+        The sample at which a stop was detected is included.
     """
     stop = StopSpec() if stop is None else stop
-    th = np.arange(2 * n_steps - 1) * (0.5 * dt)
-    rh = reference.sample(th)
-    G = np.ascontiguousarray(rh.g_r)
-    V = np.ascontiguousarray(rh.v_r)
-    E = np.ascontiguousarray(rh.eta_r)
-    ED = np.ascontiguousarray(rh.eta_r_dot)
-    rl = reference.sample(np.arange(n_steps) * dt, limit="left")
-    GL, VL, EL, EDL = (np.ascontiguousarray(a) for a in (rl.g_r, rl.v_r, rl.eta_r, rl.eta_r_dot))
+    half = reference.stream()
+    left = reference.stream(limit="left")
     X = np.concatenate([np.asarray(g0, float), np.asarray(phi0, float), form.state])
-    state = np.full((n_steps, STATE_SIZE), np.nan)
-    ctrl = np.full((n_steps, signals.size), np.nan)
-    tns = np.zeros(n_steps, dtype=np.int64)
+    recorder = Recorder(record_stride, n_steps)
     margin = stop.singular_margin
     why = None
-    k = 0
-    wall0 = time.perf_counter()
+    k0 = 0
+    wall = 0.0
     try:
-        while k < n_steps:
-            k1 = min(n_steps, k + _CHUNK)
-            c0 = time.perf_counter_ns()
-            k_new, code = _run_chunk(
-                form.rhs,
-                form.project,
-                X,
-                k,
-                k1,
-                dt,
-                G,
-                V,
-                E,
-                ED,
-                GL,
-                VL,
-                EL,
-                EDL,
-                form.params,
-                margin,
-                state,
-                ctrl,
-            )
-            per = (time.perf_counter_ns() - c0) / max(1, 4 * (k_new - k))
-            tns[k:k_new] = int(per)
-            k = k_new
-            if progress is not None:
-                progress(k, n_steps)
-            if code == _NEAR_SINGULAR:
+        while k0 < n_steps and why is None:
+            k1 = min(n_steps, k0 + CHUNK)
+            m = k1 - k0
+            final = k1 == n_steps
+            rh = half.sample(np.arange(2 * k0, min(2 * k1, 2 * n_steps - 1)) * (0.5 * dt))
+            G, V, E, ED = (np.ascontiguousarray(a) for a in (rh.g_r, rh.v_r, rh.eta_r, rh.eta_r_dot))
+            t_left = np.arange(k0 + 1, min(k1 + 1, n_steps)) * dt
+            if t_left.size:
+                rl = left.sample(t_left)
+                GL, VL, EL, EDL = (np.ascontiguousarray(a) for a in (rl.g_r, rl.v_r, rl.eta_r, rl.eta_r_dot))
+            else:  # a one-sample run takes no step
+                GL, VL, EL, EDL = np.empty((0, 3)), np.empty((0, 3)), np.empty((0, 2)), np.empty((0, 2))
+            state = np.full((m, STATE_SIZE), np.nan)
+            ctrl = np.full((m, signals.size), np.nan)
+            tns = np.zeros(m, dtype=np.int64)
+            wall0 = time.perf_counter()
+            k = 0
+            code = _OK
+            try:
+                while k < m:
+                    kc = min(m, k + _KERNEL_STEPS)
+                    c0 = time.perf_counter_ns()
+                    k_new, code = _run_chunk(
+                        form.rhs,
+                        form.project,
+                        X,
+                        k,
+                        kc,
+                        dt,
+                        G,
+                        V,
+                        E,
+                        ED,
+                        GL,
+                        VL,
+                        EL,
+                        EDL,
+                        form.params,
+                        margin,
+                        m if final else m + 1,
+                        state,
+                        ctrl,
+                    )
+                    tns[k:k_new] = int((time.perf_counter_ns() - c0) / max(1, 4 * (k_new - k)))
+                    k = k_new
+                    if progress is not None:
+                        progress(k0 + k, n_steps)
+                    if code != _OK or k < kc:
+                        break
+            except KeyboardInterrupt:
+                why = interrupted_stop((k0 + k) * dt)
+            wall += time.perf_counter() - wall0
+            t_stop = (k0 + k) * dt
+            if code in (_NEAR_SINGULAR, _SINGULAR_IN_STEP):
                 why = Stop(
                     StopReason.NEAR_SINGULAR_SHAPE,
-                    f"the shape came within {margin} rad of a singularity at t = {k * dt:.4f} s",
+                    f"the shape came within {margin} rad of a singularity at t = {t_stop:.4f} s",
                 )
-                break
-            if code == _NON_FINITE:
-                why = Stop(StopReason.NON_FINITE, f"the closed loop became non-finite at t = {k * dt:.4f} s")
-                break
-            if k1 == n_steps and k_new == n_steps:
-                break
-    except KeyboardInterrupt:
-        why = interrupted_stop(k * dt)
-    wall = time.perf_counter() - wall0
-    rs = rh.take(slice(0, 2 * n_steps, 2))  # the step grid
-    return RunResult.from_buffers(rs, state, ctrl, signals, tns, k, why, wall)
+            elif code in (_NON_FINITE, _NON_FINITE_IN_STEP):
+                why = Stop(StopReason.NON_FINITE, f"the closed loop became non-finite at t = {t_stop:.4f} s")
+            if code in (_NEAR_SINGULAR, _NON_FINITE) and k < m:
+                k += 1  # the sample the stop was detected on is kept
+            if k > 0:
+                chunk = RunResult.from_buffers(
+                    rh.take(slice(0, None, 2)), state, ctrl, signals, tns, k, why, wall
+                )
+                recorder(k0, chunk)
+                if on_chunk is not None:
+                    on_chunk(k0, chunk)
+            k0 += k
+    except KeyboardInterrupt:  # between chunks, or in a sink
+        why = interrupted_stop(k0 * dt)
+    return recorder.result(why, wall)
 
 
 __all__ = ["run_continuous"]

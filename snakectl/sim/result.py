@@ -1,5 +1,5 @@
-"""What a run produced: every control sample of the measurement, the controller's output and
-the reference, and how the run ended."""
+"""What a run produced: the control samples of the measurement, the controller's output and
+the reference that were kept (every one, or every few of a long run), and how the run ended."""
 
 from __future__ import annotations
 
@@ -15,7 +15,8 @@ from snakectl.reference.table import ReferenceSamples
 
 @dataclass
 class RunResult:
-    """Everything a run produced, at the control rate.
+    """What a run produced at its control instants (all of them, or those a
+    :class:`~snakectl.sim.record.Recorder` kept), or one chunk of a run.
 
     Attributes
     ----------
@@ -65,6 +66,56 @@ class RunResult:
             signals=signals,
             ref=ref.take(slice(m)),
             controller_ns=controller_ns[:m],
+            completed=stop is None,
+            stop_reason=None if stop is None else stop.reason,
+            stop_message=None if stop is None else stop.message,
+            wall_s=wall_s,
+        )
+
+    def take(self, index) -> RunResult:
+        """The samples at ``index`` (a slice or an index array), with this run's ending."""
+        return RunResult(
+            t=self.t[index],
+            state=self.state[index],
+            ctrl=self.ctrl[index],
+            signals=self.signals,
+            ref=self.ref.take(index),
+            controller_ns=self.controller_ns[index],
+            completed=self.completed,
+            stop_reason=self.stop_reason,
+            stop_message=self.stop_message,
+            wall_s=self.wall_s,
+        )
+
+    @classmethod
+    def concat(cls, parts, stop: Stop | None, wall_s: float) -> RunResult:
+        """The samples of consecutive parts, ended by ``stop`` (None: completed); one part's
+        arrays are taken as they are, not copied."""
+        parts = list(parts)
+        ref = parts[0].ref
+        if len(parts) == 1:
+            p = parts[0]
+            return cls(
+                p.t,
+                p.state,
+                p.ctrl,
+                p.signals,
+                p.ref,
+                p.controller_ns,
+                stop is None,
+                None if stop is None else stop.reason,
+                None if stop is None else stop.message,
+                wall_s,
+            )
+        return cls(
+            t=np.concatenate([p.t for p in parts]),
+            state=np.concatenate([p.state for p in parts]),
+            ctrl=np.concatenate([p.ctrl for p in parts]),
+            signals=parts[0].signals,
+            ref=type(ref)(
+                **{f: np.concatenate([getattr(p.ref, f) for p in parts]) for f in ref.__dataclass_fields__}
+            ),
+            controller_ns=np.concatenate([p.controller_ns for p in parts]),
             completed=stop is None,
             stop_reason=None if stop is None else stop.reason,
             stop_message=None if stop is None else stop.message,

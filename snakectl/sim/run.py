@@ -46,6 +46,8 @@ def simulate(
     stop: StopSpec | None = None,
     progress=None,
     compiled: bool = True,
+    record_stride: int = 1,
+    on_chunk=None,
 ) -> tuple[RunResult, dict]:
     """Reset the controller on the plant's state at t = 0 and run the loop.
 
@@ -67,10 +69,16 @@ def simulate(
     compiled : bool
         ``zoh``: use the plant's compiled loop when plant and controller offer one (the same
         numbers as the Python loop, faster).
+    record_stride : int
+        Keep every ``record_stride``-th control sample and the last (1, the default: all).
+    on_chunk : callable, optional
+        ``on_chunk(k0, chunk)`` with each chunk of the run at the full control rate, in order
+        (:mod:`snakectl.sim.record`): how a long run is analysed without holding it.
 
     Returns
     -------
     result : RunResult
+        The kept samples.
     initial : dict
         The initial state (``g0``, ``phi0``) and what the controller's reset reported.
     """
@@ -83,11 +91,31 @@ def simulate(
         if form is None:
             raise ValueError(f"the {controller.name} controller has no continuous-time form")
         result = run_continuous(
-            reference, form, controller.signals, obs.g, obs.phi, dt, n_steps, stop=stop, progress=progress
+            reference,
+            form,
+            controller.signals,
+            obs.g,
+            obs.phi,
+            dt,
+            n_steps,
+            stop=stop,
+            progress=progress,
+            record_stride=record_stride,
+            on_chunk=on_chunk,
         )
     else:
-        samples = reference.sample(np.arange(n_steps) * dt)
-        result = run_zoh(plant, controller, samples, dt, stop=stop, progress=progress, compiled=compiled)
+        result = run_zoh(
+            plant,
+            controller,
+            reference,
+            dt,
+            n_steps,
+            stop=stop,
+            progress=progress,
+            compiled=compiled,
+            record_stride=record_stride,
+            on_chunk=on_chunk,
+        )
     return result, initial
 
 

@@ -2,8 +2,9 @@
 
 At every control instant ``t_k = k dt`` the loop reads the plant, hands the controller the
 observation and the reference sampled at t_k, and holds the returned joint-rate command for
-dt. The whole history is kept in memory at the control rate (about 0.4 kB per step), so
-metrics are computed on every sample; files may be written at a lower rate.
+dt. The run goes in chunks of :data:`~snakectl.sim.record.CHUNK` instants: each is handed at
+the full control rate to the sinks (the metrics see every sample) and only the recorded samples
+are kept, so memory is bounded by what is recorded, not by the duration.
 
 When the plant offers a compiled loop (``run_compiled``) and the controller a compiled form,
 the same loop runs in one kernel (:meth:`snakectl.plants.mujoco.plant.MujocoPlant.run_compiled`)
@@ -19,8 +20,10 @@ import time
 import numpy as np
 
 from snakectl.control.base import CMD, Controller, Observation
+from snakectl.core.stop import StopReason
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Plant, PlantError
-from snakectl.reference.table import ReferenceSamples
+from snakectl.reference.table import Reference, ReferenceSamples
+from snakectl.sim.record import CHUNK, Recorder
 from snakectl.sim.result import RunResult
 from snakectl.sim.stop import Stop, StopSpec, interrupted_stop, non_finite_stop, shape_stop
 
@@ -28,13 +31,16 @@ from snakectl.sim.stop import Stop, StopSpec, interrupted_stop, non_finite_stop,
 def run_zoh(
     plant: Plant,
     controller: Controller,
-    ref: ReferenceSamples,
+    ref: ReferenceSamples | Reference,
     dt: float,
+    n_steps: int | None = None,
     stop: StopSpec | None = None,
     progress=None,
     compiled: bool = True,
+    record_stride: int = 1,
+    on_chunk=None,
 ) -> RunResult:
-    """Run the closed loop on the reference's time grid under a zero-order hold.
+    """Run the closed loop on the time grid ``t_k = k dt`` under a zero-order hold.
 
     Parameters
     ----------
@@ -42,49 +48,100 @@ def run_zoh(
         Already reset to the initial state.
     controller : Controller
         Already reset (:meth:`~snakectl.control.base.Controller.reset`).
-    ref : ReferenceSamples
-        Reference on ``t_k = k dt``.
+    ref : ReferenceSamples or Reference
+        The reference on ``t_k = k dt`` (its samples set the run's length), or the reference
+        itself, sampled chunk by chunk (then ``n_steps`` is required).
     dt : float
         Control period, s.
+    n_steps : int, optional
+        Control instants (default: the samples of ``ref``).
     stop : StopSpec, optional
     progress : callable, optional
         Called as ``progress(k, n)`` about a hundred times per run.
     compiled : bool
         Use the plant's compiled loop when both plant and controller offer one.
+    record_stride : int
+        Keep every ``record_stride``-th control sample, and the last (1: all of them).
+    on_chunk : callable, optional
+        ``on_chunk(k0, chunk)`` with every chunk of the run at the full control rate
+        (:mod:`snakectl.sim.record`), in order.
 
     Returns
     -------
     RunResult
-        Truncated to the samples reached if the run stopped early. A KeyboardInterrupt stops
-        the loop and is reported as ``stop_reason = "interrupted"``.
+        The kept samples up to where the run ended, the sample at which a stop was detected
+        included. A KeyboardInterrupt stops the loop and is reported as ``stop_reason =
+        "interrupted"``.
     """
     stop = StopSpec() if stop is None else stop
-    n = ref.t.size
-    state = np.full((n, STATE_SIZE), np.nan)
-    ctrl = np.full((n, controller.signals.size), np.nan)
-    tns = np.zeros(n, dtype=np.int64)
-    kernel = controller.compiled() if (compiled and hasattr(plant, "run_compiled")) else None
-    wall0 = time.perf_counter()
-    if kernel is not None:
-        k, why = _run_compiled(plant, kernel, ref, dt, stop, state, ctrl, tns, progress)
+    if isinstance(ref, ReferenceSamples):
+        n = ref.t.size if n_steps is None else min(n_steps, ref.t.size)
+        samples = ref
+
+        def chunk_of(k0, k1):
+            return samples.take(slice(k0, k1))
     else:
-        k, why = _run_python(plant, controller, ref, dt, stop, state, ctrl, tns, progress)
-    wall = time.perf_counter() - wall0
-    return RunResult.from_buffers(ref, state, ctrl, controller.signals, tns, k, why, wall)
+        if n_steps is None:
+            raise ValueError("n_steps is required with a Reference")
+        n = n_steps
+        stream = ref.stream()
+
+        def chunk_of(k0, k1):
+            return stream.sample(np.arange(k0, k1) * dt)
+
+    kernel = controller.compiled() if (compiled and hasattr(plant, "run_compiled")) else None
+    recorder = Recorder(record_stride, n)
+    width = controller.signals.size
+    why = None
+    k0 = 0
+    wall = 0.0
+    every = max(1, n // 100)
+    try:
+        while k0 < n and why is None:
+            k1 = min(n, k0 + CHUNK)
+            cref = chunk_of(k0, k1)
+            state = np.full((k1 - k0, STATE_SIZE), np.nan)
+            ctrl = np.full((k1 - k0, width), np.nan)
+            tns = np.zeros(k1 - k0, dtype=np.int64)
+            final = k1 == n
+            wall0 = time.perf_counter()
+            if kernel is not None:
+                m, why = _run_compiled(
+                    plant, kernel, cref, dt, stop, state, ctrl, tns, final, k0, n, progress
+                )
+            else:
+                m, why = _run_python(
+                    plant, controller, cref, dt, stop, state, ctrl, tns, final, k0, n, progress, every
+                )
+            wall += time.perf_counter() - wall0
+            if m > 0:
+                chunk = RunResult.from_buffers(cref, state, ctrl, controller.signals, tns, m, why, wall)
+                recorder(k0, chunk)
+                if on_chunk is not None:
+                    on_chunk(k0, chunk)
+            k0 += m
+    except KeyboardInterrupt:  # between chunks, or in a sink
+        why = interrupted_stop(k0 * dt)
+    return recorder.result(why, wall)
 
 
-def _run_python(plant, controller, ref, dt, stop, state, ctrl, tns, progress) -> tuple[int, Stop | None]:
-    n = ref.t.size
+#: Stops detected on the sample itself (its measurement or its command): that sample is kept.
+_ON_SAMPLE = (StopReason.NEAR_SINGULAR_SHAPE, StopReason.NON_FINITE)
+
+
+def _run_python(plant, controller, ref, dt, stop, state, ctrl, tns, final, k0, n, progress, every):
+    """The instants of one chunk; returns (samples recorded, stop or None)."""
+    m = ref.t.size
     meas = np.empty(STATE_SIZE)
     g, phi, phi_dot = meas[M_G : M_G + 3], meas[M_PHI : M_PHI + 2], meas[M_PHI_DOT : M_PHI_DOT + 2]
     t, g_r, v_r, eta_r, eta_r_dot = ref.t, ref.g_r, ref.v_r, ref.eta_r, ref.eta_r_dot
     margin = stop.singular_margin
-    every = max(1, n // 100)
+    hold_until = m - 1 if final else m  # no hold after the run's last instant
     why = None
     k = 0
     perf = time.perf_counter_ns
     try:
-        for k in range(n):
+        for k in range(m):
             plant.observe(meas)
             state[k] = meas
             why = shape_stop(phi, margin, float(t[k]))
@@ -98,36 +155,38 @@ def _run_python(plant, controller, ref, dt, stop, state, ctrl, tns, progress) ->
             if not math.isfinite(out[CMD] + out[CMD + 1]):
                 why = non_finite_stop(float(t[k]))
                 break
-            if k + 1 < n:
+            if k < hold_until:
                 plant.step(out[CMD : CMD + 2], dt)
-            if progress is not None and k % every == 0:
-                progress(k, n)
+            if progress is not None and (k0 + k) % every == 0:
+                progress(k0 + k, n)
         else:
-            k = n
+            return m, None
     except PlantError as exc:
-        why = Stop(exc.reason, str(exc))
-        k += 1
+        return k + 1, Stop(exc.reason, str(exc))
     except KeyboardInterrupt:
-        why = interrupted_stop(float(t[k]))
-    return (k if why is not None else n), why
+        return k, interrupted_stop(float(t[k]))
+    return k + 1, why  # the stopping sample is kept
 
 
-def _run_compiled(plant, kernel, ref, dt, stop, state, ctrl, tns, progress) -> tuple[int, Stop | None]:
-    n = ref.t.size
+def _run_compiled(plant, kernel, ref, dt, stop, state, ctrl, tns, final, k0, n, progress):
+    """The instants of one chunk in the plant's compiled loop; returns (samples, stop or None)."""
+    m = ref.t.size
     k = 0
     why = None
     try:
-        while k < n:
+        while k < m:
             c0 = time.perf_counter_ns()
-            k_new, why = plant.run_compiled(kernel, ref, dt, stop.singular_margin, k, state, ctrl)
+            k_new, why = plant.run_compiled(kernel, ref, dt, stop.singular_margin, k, state, ctrl, final)
             tns[k:k_new] = (time.perf_counter_ns() - c0) // max(1, k_new - k)
             k = k_new
             if why is not None:
                 break
             if progress is not None:
-                progress(k, n)
+                progress(k0 + k, n)
     except KeyboardInterrupt:
-        why = interrupted_stop(float(plant.time))
+        return k, interrupted_stop(float(plant.time))
+    if why is not None and why.reason in _ON_SAMPLE and k < m:
+        return k + 1, why
     return k, why
 
 

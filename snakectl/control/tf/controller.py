@@ -10,6 +10,9 @@ from snakectl.control.tf.continuous import closed_loop_rhs, project
 from snakectl.control.tf.law import N_ALPHA, OUT_SIZE, SIGNALS, control_step, initial_alpha
 from snakectl.control.tf.spec import TFControllerSpec
 
+#: Samples per block of the margins along a run.
+_SERIES_BLOCK = 65536
+
 
 class TFController(ControllerBase):
     """The law of Theorem 1 with its state alpha on S^1 x SO(3), for a zero-order-hold loop.
@@ -88,14 +91,14 @@ class TFController(ControllerBase):
         ok = np.all(np.isfinite(alpha), axis=1)
         sig = np.full(alpha.shape[0], np.nan)
         gap = np.full(alpha.shape[0], np.nan)
-        if np.any(ok):
-            s, g = margins_along(
-                np.ascontiguousarray(alpha[ok]),
-                np.ascontiguousarray(eta_r[ok]),
-                self.spec.gamma,
-                self.spec.tf.packed(),
-            )
-            sig[ok], gap[ok] = s, g
+        prm = self.spec.tf.packed()
+        for a in range(0, alpha.shape[0], _SERIES_BLOCK):  # blocks: a long run's copies stay small
+            sel = np.flatnonzero(ok[a : a + _SERIES_BLOCK]) + a
+            if sel.size:
+                s, g = margins_along(
+                    np.ascontiguousarray(alpha[sel]), np.ascontiguousarray(eta_r[sel]), self.spec.gamma, prm
+                )
+                sig[sel], gap[sel] = s, g
         return {"sigma_min_H": sig, "tf_gap": gap}
 
 

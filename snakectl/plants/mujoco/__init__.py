@@ -4,15 +4,32 @@ plant with its slip log and its compiled loop (:mod:`~snakectl.plants.mujoco.pla
 :mod:`~snakectl.plants.mujoco.kernels`)."""
 
 from snakectl.core.registry import register
-from snakectl.plants.mujoco.plant import MujocoPlant
 from snakectl.plants.mujoco.spec import MujocoPlantSpec
+
+
+def _build(spec: MujocoPlantSpec, gamma: float):
+    # MuJoCo and dm_control (some 70 MB and a second of imports) load when a MuJoCo plant is
+    # built, not when the registry is read: a kinematic run never imports them
+    from snakectl.plants.mujoco.plant import MujocoPlant
+
+    return MujocoPlant(spec, gamma)
+
 
 register(
     "plant",
     "mujoco",
     MujocoPlantSpec,
-    MujocoPlant,
+    _build,
     summary="the MJCF snake of models/ on MuJoCo contact physics",
 )
+
+
+def __getattr__(name):
+    if name == "MujocoPlant":
+        from snakectl.plants.mujoco.plant import MujocoPlant
+
+        return MujocoPlant
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["MujocoPlant", "MujocoPlantSpec"]

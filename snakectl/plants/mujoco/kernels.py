@@ -178,6 +178,7 @@ def controlled_chunk(
     ED,
     dt,
     margin,
+    n_hold,
     state_out,
     ctrl_out,
     meas,
@@ -188,17 +189,13 @@ def controlled_chunk(
     k0 .. k1-1, compiled: a controller kernel ``step`` (the ``step`` of a
     :class:`~snakectl.control.base.CompiledController`, with its ``params`` and ``cstate``)
     and the physics. ``pending[0]`` holds physics steps still owed by the last instant (after a
-    LOG_FULL return). ``phys``: as for :func:`physics_steps`. Returns (next instant, status)."""
+    LOG_FULL return). The command of instant k is held while ``k + 1 < n_hold`` (the run's last
+    instant has no hold). ``phys``: as for :func:`physics_steps`. Returns (next instant, status)."""
     qpos, qvel, iv, fv, st = phys[2], phys[3], phys[7], phys[8], phys[9]
-    n = state_out.shape[0]
     for k in range(k0, k1):
         if pending[0] > 0:
-            done, code = physics_steps(
-                int(pending[0]),
-                ctrl_out[k - 1, CMD],
-                ctrl_out[k - 1, CMD + 1],
-                phys,
-            )
+            # out still holds the last instant's output (it may lie in the previous chunk)
+            done, code = physics_steps(int(pending[0]), out[CMD], out[CMD + 1], phys)
             pending[0] -= done
             if code != OK:
                 return k, code
@@ -210,7 +207,7 @@ def controlled_chunk(
         ctrl_out[k, :] = out
         if not (math.isfinite(out[CMD]) and math.isfinite(out[CMD + 1])):
             return k, NON_FINITE
-        if k + 1 < n:
+        if k + 1 < n_hold:
             done, code = physics_steps(
                 n_sub,
                 out[CMD],

@@ -38,17 +38,13 @@ with warnings.catch_warnings():
     warnings.filterwarnings("ignore", module="glfw")
     from dm_control import mjcf
 
-from snakectl.plants.mujoco.spec import LINK_RADIUS, WHEEL_WIDTH, MujocoPlantSpec
+from snakectl.plants.mujoco.spec import LINK_RADIUS, SEGMENTS, WHEEL_WIDTH, WHEELS, MujocoPlantSpec
 
 #: Folder of the MJCF files.
 MODELS_DIR = Path(__file__).resolve().parents[3] / "models"
 #: The scene: robot (snake.xml, included), floor, light, camera, contact sensors.
 SCENE_PATH = MODELS_DIR / "scene.xml"
 
-#: The three segments, tail to head.
-SEGMENTS = ("tail", "mid", "head")
-#: The six wheels in the fixed order of every per-wheel array of :class:`SnakeIndex`.
-WHEELS = ("tail_left", "tail_right", "mid_left", "mid_right", "head_left", "head_right")
 
 #: Default gamma*, rad: places the site r_c (the frame R_c) on the mid body.
 GAMMA = math.pi / 3

@@ -226,7 +226,9 @@ class MujocoPlant:
         self._physics(n, float(phi_dot_cmd[0]), float(phi_dot_cmd[1]))
         self._check_warnings(f"t = {self.time:.4f} s")
 
-    def run_compiled(self, controller: CompiledController, ref, dt, margin, k, state_out, ctrl_out):
+    def run_compiled(
+        self, controller: CompiledController, ref, dt, margin, k, state_out, ctrl_out, final=True
+    ):
         """Run the zero-order-hold loop from control instant k, compiled, for up to a chunk of
         instants: controller and physics in one kernel.
 
@@ -248,6 +250,9 @@ class MujocoPlant:
             Measurements per instant, written.
         ctrl_out : ndarray, shape (n, controller output width)
             Controller outputs per instant, written.
+        final : bool
+            Whether the last instant of ``ref`` is the run's last (no hold after it); False for
+            a chunk that another follows.
 
         Returns
         -------
@@ -279,6 +284,7 @@ class MujocoPlant:
             ED,
             dt,
             margin,
+            n if final else n + 1,
             state_out,
             ctrl_out,
             self._meas,

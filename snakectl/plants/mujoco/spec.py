@@ -20,6 +20,10 @@ _DEFAULT = Geometry()
 WHEEL_WIDTH = _DEFAULT.wheel_width
 #: Radius of the segment capsules, m (visual; also used for their inertia).
 LINK_RADIUS = _DEFAULT.link_radius
+#: The three segments, tail to head.
+SEGMENTS = ("tail", "mid", "head")
+#: The six wheels in the fixed order of every per-wheel array (the slip log's, the recording's).
+WHEELS = ("tail_left", "tail_right", "mid_left", "mid_right", "head_left", "head_right")
 
 
 class MujocoPlantSpec(Spec):
