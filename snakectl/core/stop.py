@@ -24,8 +24,10 @@ class StopReason(StrEnum):
     PHYSICS_UNSTABLE = "physics_unstable"
     #: MuJoCo raised a warning (the run's numbers are no longer trustworthy).
     MUJOCO_WARNING = "mujoco_warning"
-    #: Ctrl-C.
+    #: Ctrl-C (SIGINT).
     INTERRUPTED = "interrupted"
+    #: SIGTERM (e.g. ``kill``, a job scheduler's time limit).
+    TERMINATED = "terminated"
 
 
 class Stop(NamedTuple):
