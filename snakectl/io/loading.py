@@ -88,6 +88,7 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
     except ValidationError as exc:
         raise format_validation(str(p), exc, data) from None
     scen = Scenario(p, spec, text)
+    check_run_name(str(p), spec.name)
     check_semantics(scen)
     return scen
 
@@ -108,6 +109,48 @@ def _set_dotted(data: dict, dotted: str, value, path: str) -> None:
             )
         node = nxt
     node[keys[-1]] = value
+
+
+#: Longest scenario name, in characters and in UTF-8 bytes: the name is a folder's name, and file
+#: systems allow 255 bytes per name.
+MAX_NAME_CHARS = 100
+MAX_NAME_BYTES = 200
+
+
+def check_run_name(path: str, name: str) -> None:
+    """The scenario's ``name`` must be one safe path component: it becomes the run folder
+    ``runs/NAME`` (or ``OUT/NAME`` in a batch), which must stay inside its parent folder.
+
+    Refused: empty, ``.`` or ``..``, a path separator (``/`` or ``\\``, so also an absolute
+    path), NUL or another control character, leading or trailing spaces, more than
+    :data:`MAX_NAME_CHARS` characters or :data:`MAX_NAME_BYTES` bytes of UTF-8.
+    """
+    fix = "give 'name' a plain folder name such as paper_section5 (letters, digits, '_', '-', '.')."
+    problem = None
+    if not name:
+        problem = "the name is empty."
+    elif name in (".", ".."):
+        problem = f"the name {name!r} is not a folder of its own (it means the current or parent folder)."
+    elif "/" in name or "\\" in name:
+        problem = (
+            f"the name {name[:60]!r} contains a path separator, so its run folder would not be one folder."
+        )
+    elif any(ord(c) < 32 or 127 <= ord(c) < 160 for c in name):
+        problem = "the name contains a NUL or another control character."
+    elif name != name.strip():
+        problem = f"the name {name!r} begins or ends with white space."
+    elif len(name) > MAX_NAME_CHARS:
+        problem = f"the name has {len(name)} characters, more than {MAX_NAME_CHARS}."
+    else:
+        try:
+            size = len(name.encode("utf-8"))
+        except UnicodeEncodeError:
+            problem = "the name is not valid Unicode text (a lone surrogate)."
+        else:
+            if size > MAX_NAME_BYTES:
+                problem = f"the name takes {size} bytes in UTF-8, more than {MAX_NAME_BYTES}."
+    if problem is not None:
+        raise ScenarioError(path, "name", problem + " It becomes the name of the run folder.", fix)
 
 
 def check_semantics(scen: Scenario) -> None:
@@ -224,4 +267,11 @@ def check_semantics(scen: Scenario) -> None:
         )
 
 
-__all__ = ["MAX_STEPS", "check_semantics", "load_scenario"]
+__all__ = [
+    "MAX_NAME_BYTES",
+    "MAX_NAME_CHARS",
+    "MAX_STEPS",
+    "check_run_name",
+    "check_semantics",
+    "load_scenario",
+]
