@@ -36,6 +36,24 @@ class ScenarioError(Exception):
         return f"error in {where}: {self.problem} Fix: {self.fix}"
 
 
+class RunWriteError(Exception):
+    """A run folder that could not be written (disk full, permission denied, ...).
+
+    Parameters
+    ----------
+    message : str
+        One paragraph: the run, the folder, what happened and what to do.
+    status : int
+        The exit status it deserves: 2 when the folder the user named is unusable (permissions,
+        a read-only file system, a name too long), 1 otherwise (disk full, an I/O error).
+    """
+
+    def __init__(self, message: str, status: int):
+        self.message = message
+        self.status = status
+        super().__init__(message)
+
+
 def _short(value) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
@@ -104,4 +122,4 @@ def format_validation(path: str, err: ValidationError, data: dict | None = None)
     return ScenarioError(path, key, problem, fix)
 
 
-__all__ = ["ScenarioError", "format_validation"]
+__all__ = ["RunWriteError", "ScenarioError", "format_validation"]

@@ -126,6 +126,15 @@ def figure_shape(t, phi, phi_r, breakpoints, path: Path) -> Path:
     return path
 
 
+#: Every figure a run may write (Fig. 2 only for controllers with a tracking error z).
+FIGURE_FILES = ("fig2_z_norm.png", "fig3_paths.png", "fig4_shape.png")
+
+
+def figure_files(result) -> list[str]:
+    """The names :func:`write_figures` writes for this run."""
+    return list(FIGURE_FILES if result.has("z") else FIGURE_FILES[1:])
+
+
 def write_figures(result, gamma: float, geometry: Geometry, breakpoints, out: Path) -> list[str]:
     """The paper's figures of a run into the folder ``out``; returns the file names written.
 
@@ -143,4 +152,4 @@ def write_figures(result, gamma: float, geometry: Geometry, breakpoints, out: Pa
     return [*files, "fig3_paths.png", "fig4_shape.png"]
 
 
-__all__ = ["figure_paths", "figure_shape", "figure_z_norm", "write_figures"]
+__all__ = ["FIGURE_FILES", "figure_files", "figure_paths", "figure_shape", "figure_z_norm", "write_figures"]

@@ -27,6 +27,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
+from snakectl.core import signals
 from snakectl.plants.base import Geometry
 from snakectl.plants.mujoco.model import SEGMENTS, WHEELS
 
@@ -44,6 +45,7 @@ _FACTS = (
     "time_scale",
     "completed",
     "stop_reason",
+    "recording_id",
 )
 
 
@@ -236,6 +238,20 @@ def _log_slip(log: _Log, ts):
         log.scalars(f"plots/slip/{entity}", ts[key], WHEELS, index=index)
 
 
+def _open(path: Path, summary: dict) -> rr.RecordingStream:
+    """The stream saving to ``path``. A signal meanwhile waits: a stream cut off in its
+    constructor is left half-built and rerun's destructor prints a traceback."""
+    with signals.deferred():
+        rec = rr.RecordingStream("snakectl", recording_id=_recording_id(summary))
+        rec.save(str(path))
+    return rec
+
+
+def _recording_id(summary: dict) -> str:
+    # one id per run (the summary's recording_id): two runs opened together stay two recordings
+    return str(summary.get("recording_id") or summary["scenario"])
+
+
 def _log_properties(rec: rr.RecordingStream, summary: dict, scenario_text: str):
     facts = {k: summary[k] for k in _FACTS if k in summary}
     rec.send_property("scenario", rr.AnyValues(text=scenario_text))
@@ -290,8 +306,7 @@ def write_recording(
     Path
     """
     path = Path(path)
-    rec = rr.RecordingStream("snakectl", recording_id=f"{summary['scenario']}")
-    rec.save(str(path))
+    rec = _open(path, summary)
     log = _Log(rec, ts["t"])
     _log_segments(log, ts, gamma, geometry)
     _log_snake_path(log, ts)
@@ -310,8 +325,7 @@ def write_recording(
 
 def write_empty_recording(path, summary: dict, scenario_text: str) -> Path:
     """A recording with the properties only, for a run stopped before its first sample."""
-    rec = rr.RecordingStream("snakectl", recording_id=f"{summary['scenario']}")
-    rec.save(str(path))
+    rec = _open(Path(path), summary)
     _log_properties(rec, summary, scenario_text)
     rec.flush()
     return Path(path)

@@ -4,15 +4,31 @@ A run folder holds ``summary.json`` (written last, so a folder without it is not
 ``timeseries.npz`` (at the scenario's record rate), the figures and ``recording.rrd``. The
 summary of a run that stopped early says ``completed: false`` with the reason; what was
 recorded up to that point is kept.
+
+A run goes through the phases of :data:`PHASES`, announced to ``on_phase`` as it enters each.
+SIGINT or SIGTERM (:mod:`snakectl.core.signals`) in any phase ends the run with a summary that
+says ``completed: false``, ``stop_reason: interrupted`` or ``terminated`` and ``stop_phase``;
+a file that was being written when the signal came is removed and named under
+``files_missing``. A failed write (disk full, permission denied) removes the run's files and
+raises :class:`~snakectl.io.errors.RunWriteError`: no folder is passed off as a result.
+
+A folder is reused only if it is new, empty or a snakectl run folder; the files an earlier run
+wrote there (:data:`RUN_FILES` and those its summary lists) are removed first, and nothing else.
 """
 
 from __future__ import annotations
 
+import errno
+import hashlib
 import json
+import os
 import platform
+import signal
 import sys
 import time
+import uuid
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
 
@@ -20,8 +36,10 @@ import numpy as np
 
 from snakectl.analysis.metrics import heading_error, position_error, summary_metrics
 from snakectl.analysis.slip import physics_validation
+from snakectl.core import signals
+from snakectl.core.stop import StopReason
 from snakectl.io import figures
-from snakectl.io.errors import ScenarioError
+from snakectl.io.errors import RunWriteError, ScenarioError
 from snakectl.io.recording import write_empty_recording, write_recording
 from snakectl.io.scenario import RESERVED_COLUMNS, Scenario
 from snakectl.plants.base import PlantError
@@ -68,7 +86,7 @@ def build_plant(scen: Scenario):
     return plant
 
 
-def simulate_scenario(scen: Scenario, progress=None, n_steps: int | None = None):
+def simulate_scenario(scen: Scenario, progress=None, n_steps: int | None = None, on_phase=None):
     """Run a scenario's closed loop in memory.
 
     Parameters
@@ -78,6 +96,8 @@ def simulate_scenario(scen: Scenario, progress=None, n_steps: int | None = None)
         ``progress(k, n)``.
     n_steps : int, optional
         Stop after this many control instants (default: the whole duration).
+    on_phase : callable, optional
+        ``on_phase(name)`` on entering ``settle`` (the plant's reset) and ``loop``.
 
     Returns
     -------
@@ -90,7 +110,11 @@ def simulate_scenario(scen: Scenario, progress=None, n_steps: int | None = None)
     controller : Controller
     """
     n = scen.n_steps if n_steps is None else min(n_steps, scen.n_steps)
+    if on_phase is not None:
+        on_phase("settle")
     plant = build_plant(scen)
+    if on_phase is not None:
+        on_phase("loop")
     controller = scen.build_controller()
     result, initial = simulate(
         plant,
@@ -158,131 +182,438 @@ def _nanmin(a):
     return float(np.min(a[np.isfinite(a)])) if np.any(np.isfinite(a)) else None
 
 
-def _interrupted_before_start(scen: Scenario, out: Path) -> RunOutcome:
-    """Ctrl-C while the run was being set up: an honest, empty result."""
-    summary = {
-        "scenario": scen.spec.name,
-        "scenario_file": str(scen.path),
-        "plant": scen.spec.plant.type,
-        "controller": scen.spec.controller.type,
-        "duration_s": 0.0,
-        "duration_requested_s": scen.duration,
-        "completed": False,
-        "stop_reason": "interrupted",
-        "stop_message": "interrupted by the user before the first control step",
-        "metrics": None,
-        "files": ["recording.rrd"],
-        "versions": _versions(),
-    }
-    write_empty_recording(out / "recording.rrd", summary, scen.text)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    return RunOutcome(summary=summary, result=None, out_dir=out)
+# ---- the run folder: what a run writes, and the folder it may write into -----------------------
+
+#: The phases of a run, in order, as announced to ``on_phase``: ``compile`` (a three-step dry
+#: run compiles or loads the kernels), ``settle`` (the plant's reset: a MuJoCo snake settles on
+#: its wheels), ``loop``, ``metrics`` (metrics and ``timeseries.npz``), ``figures`` (when
+#: ``outputs.figures``), ``recording``. ``summary.json`` is written last, with signals deferred.
+PHASES = ("compile", "settle", "loop", "metrics", "figures", "recording")
+#: The files snakectl writes into a run folder; a new run there removes them first.
+RUN_FILES = ("summary.json", "timeseries.npz", "recording.rrd", *figures.FIGURE_FILES)
+_TMP = ".tmp"
 
 
-def _prepare_folder(out: Path) -> None:
-    if out.exists() and not out.is_dir():
+def _snakectl_summary(path: Path) -> dict | None:
+    """A previous run's summary, or None if ``path`` is missing or not one snakectl wrote."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if isinstance(data, dict) and {"scenario", "completed", "files"} <= set(data):
+        return data
+    return None
+
+
+def _one_component(name) -> bool:
+    return isinstance(name, str) and name not in ("", ".", "..") and "/" not in name and "\\" not in name
+
+
+def stale_files(out: Path) -> list[Path]:
+    """The files of an earlier run in the folder ``out`` (removed before a new run writes there).
+
+    Raises
+    ------
+    ScenarioError
+        If ``out`` is not a folder, cannot be read, or is a non-empty folder that is not a
+        snakectl run folder (no snakectl ``summary.json`` and files snakectl does not write):
+        snakectl never deletes or mixes its files with files it did not write.
+    """
+    try:
+        if not out.exists():
+            return []
+        if not out.is_dir():
+            raise ScenarioError(
+                str(out),
+                None,
+                "the output path exists and is not a folder.",
+                "give --out a folder path (it is created if missing).",
+            )
+        entries = sorted(os.listdir(out))
+    except OSError as exc:
         raise ScenarioError(
             str(out),
             None,
-            "the output path exists and is not a folder.",
-            "give --out a folder path (it is created if missing).",
+            f"the run folder cannot be read ({exc.strerror}).",
+            "give --out a readable folder path.",
+        ) from None
+    summary = _snakectl_summary(out / "summary.json")
+    known = set(RUN_FILES)
+    if summary is not None:
+        known |= {f for f in summary.get("files") or [] if _one_component(f)}
+    known |= {f + _TMP for f in known}
+    if summary is None:  # a summary.json snakectl did not write is the user's
+        known.discard("summary.json")
+    ours = [e for e in entries if e in known and not (out / e).is_dir()]
+    foreign = [e for e in entries if e not in ours]
+    if foreign and summary is None:
+        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+        raise ScenarioError(
+            str(out),
+            None,
+            f"the folder exists and is not a snakectl run folder: it holds {shown}, which snakectl "
+            "did not write (and no summary.json of a snakectl run).",
+            "give --out (or the scenario's name) a new or empty folder; snakectl reuses a folder only "
+            "if an earlier run wrote it, and then replaces that run's files alone.",
         )
+    return [out / e for e in ours]
+
+
+def prepare_run_folder(out: Path) -> None:
+    """Create the run folder ``out``, or empty it of an earlier run's files (:func:`stale_files`;
+    the summary first, so that an interrupted cleaning leaves no result behind)."""
+    stale = sorted(stale_files(out), key=lambda p: p.name != "summary.json")
     try:
+        for path in stale:
+            path.unlink(missing_ok=True)
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ScenarioError(
             str(out),
             None,
-            f"the run folder cannot be created ({exc.strerror}).",
+            f"the run folder cannot be {'emptied' if stale else 'created'} ({exc.strerror}).",
             "give --out a writable folder path.",
         ) from None
-    (out / "summary.json").unlink(missing_ok=True)
 
 
-def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None) -> RunOutcome:
+def _remove_partial(out: Path, complete: list[str]) -> list[str]:
+    """Remove the files of this run that are not complete (the folder held none of snakectl's
+    files when it started); returns the names removed."""
+    removed = []
+    for name in (*RUN_FILES, *(f + _TMP for f in RUN_FILES)):
+        if name not in complete and (out / name).exists():
+            (out / name).unlink(missing_ok=True)
+            removed.append(name)
+    return removed
+
+
+_WRITE_PROBLEMS = {
+    errno.ENOSPC: ("the disk is full", "free space on that disk, or give --out a folder on another disk.", 1),
+    errno.EDQUOT: (
+        "the disk quota is exceeded",
+        "free space within your quota, or give --out another disk.",
+        1,
+    ),
+    errno.EACCES: ("permission was denied", "give --out a folder you may write to.", 2),
+    errno.EPERM: ("the operation is not permitted", "give --out a folder you may write to.", 2),
+    errno.EROFS: ("the file system is read-only", "give --out a folder on a writable file system.", 2),
+    errno.ENAMETOOLONG: ("a file name is too long", "give --out a shorter folder path.", 2),
+}
+
+
+def _write_failed(scen: Scenario, out: Path, exc: OSError, phase: str | None) -> RunWriteError:
+    """The error of a failed write, after removing every file of this run: a folder without a
+    summary and without partial files, so that nothing half-written looks like a result."""
+    what, fix, status = _WRITE_PROBLEMS.get(
+        exc.errno, (exc.strerror or str(exc), "check the folder and its disk, then run again.", 1)
+    )
+    try:
+        _remove_partial(out, [])
+        left = "its files were removed, the folder holds no result"
+    except OSError:
+        left = "its files could not all be removed; the folder has no summary.json, so it holds no result"
+    where = f" while writing {Path(exc.filename).name}" if exc.filename else ""
+    return RunWriteError(
+        f"{scen.spec.name}: the run could not be saved in {out}: {what} ({exc.strerror or exc}{where}, "
+        f"phase {phase}); {left}. Fix: {fix}",
+        status,
+    )
+
+
+def _write_timeseries(out: Path, ts: dict[str, np.ndarray]) -> str:
+    """``timeseries.npz``, written under a temporary name and renamed once complete."""
+    tmp = out / ("timeseries.npz" + _TMP)
+    with open(tmp, "wb") as f:
+        np.savez(f, **ts)
+    tmp.replace(out / "timeseries.npz")
+    return "timeseries.npz"
+
+
+def _write_summary(out: Path, summary: dict) -> None:
+    """``summary.json``, atomically (a temporary file renamed); a signal meanwhile is deferred,
+    so the write is never cut in half."""
+    tmp = out / ("summary.json" + _TMP)
+    with signals.deferred():
+        tmp.write_text(json.dumps(summary, indent=2, allow_nan=False, default=_jsonable))
+        tmp.replace(out / "summary.json")
+
+
+# ---- signals: which one stopped the run, and in which phase ------------------------------------
+
+
+class _Phase:
+    """The phase a run is in, announced to ``on_phase(name)`` on entering it."""
+
+    def __init__(self, on_phase):
+        self.now: str | None = None
+        self._on_phase = on_phase
+
+    def __call__(self, name: str) -> None:
+        self.now = name
+        if self._on_phase is not None:
+            self._on_phase(name)
+
+
+def _signal_since(n0: int) -> int | None:
+    """The first stop signal since ``signals.received()`` had n0 entries (None: Ctrl-C raised by
+    other means, e.g. a test's own KeyboardInterrupt, counts as SIGINT)."""
+    got = signals.received()[n0:]
+    return got[0] if got else None
+
+
+def _stop_facts(signum: int | None, phase: str | None, detail: str) -> dict:
+    """The summary's stop of a run ended by a signal (None: a KeyboardInterrupt raised without
+    one, counted as SIGINT) in ``phase``; ``detail`` says when."""
+    signum = signal.SIGINT if signum is None else signum
+    reason = StopReason.TERMINATED if signum == signal.SIGTERM else StopReason.INTERRUPTED
+    return {
+        "completed": False,
+        "stop_reason": str(reason),
+        "stop_message": f"{reason} by {signals.name(signum)} {detail}",
+        "stop_phase": phase,
+    }
+
+
+def _run_identity(scen: Scenario) -> dict:
+    """The run's start time and a recording id unique to the run: the scenario's name, a digest
+    of its resolved settings (plant, controller, seed, ...), the start time and a random part."""
+    started = datetime.now(UTC)
+    settings = json.dumps(scen.spec.model_dump(mode="json"), sort_keys=True, default=str)
+    digest = hashlib.sha256(settings.encode()).hexdigest()[:12]
+    rid = f"{scen.spec.name}-{digest}-{started:%Y%m%dT%H%M%S}Z-{uuid.uuid4().hex[:8]}"
+    return {"recording_id": rid, "settings_sha256_12": digest, "started_utc": started.isoformat()}
+
+
+def _identity_summary(scen: Scenario, identity: dict) -> dict:
+    return {
+        "scenario": scen.spec.name,
+        "scenario_file": str(scen.path),
+        "plant": scen.spec.plant.type,
+        "controller": scen.spec.controller.type,
+        "seed": scen.spec.seed,
+        **identity,
+    }
+
+
+def _stopped_before_start(scen: Scenario, out: Path, phase: str | None, signum, identity) -> RunOutcome:
+    """A signal before the first control step: an honest, empty result (properties-only
+    recording and a summary)."""
+    summary = {
+        **_identity_summary(scen, identity),
+        "duration_s": 0.0,
+        "duration_requested_s": scen.duration,
+        **_stop_facts(signum, phase, f"during the {phase} phase, before the first control step"),
+        "metrics": None,
+        "files": ["recording.rrd"],
+        "files_missing": [],
+        "versions": _versions(),
+    }
+    with signals.deferred():  # a second signal must not cut these two short writes in half
+        try:
+            try:
+                write_empty_recording(out / "recording.rrd", summary, scen.text)
+            except RuntimeError as exc:
+                raise _recording_failed(out / "recording.rrd", exc) from None
+            _write_summary(out, summary)
+        except OSError as exc:
+            raise _write_failed(scen, out, exc, phase) from None
+    return RunOutcome(summary=summary, result=None, out_dir=out)
+
+
+def _stopped_while_writing(scen, out, result, summary, written, phase, got, identity, stop) -> RunOutcome:
+    """A signal after the loop, while the run was reduced and written: the complete files stay,
+    the one in progress is removed, and the summary says what is missing and why."""
+    with signals.deferred():  # a further signal must not cut this short write in half
+        try:
+            removed = _remove_partial(out, written)
+        except OSError as exc:
+            raise _write_failed(scen, out, exc, phase) from None
+        expected = ["timeseries.npz"]
+        if scen.spec.outputs.figures:
+            expected += figures.figure_files(result)
+        expected.append("recording.rrd")
+        missing = [f for f in expected if f not in written]
+        note = f"during the {phase} phase; not written: {', '.join(missing) or 'nothing'}"
+        if summary is None:
+            summary = {
+                **_identity_summary(scen, identity),
+                "duration_s": float(result.t[-1]),
+                "duration_requested_s": scen.duration,
+                "metrics": None,
+                "versions": _versions(),
+            }
+        if stop is not None:  # the loop had stopped already (e.g. a first Ctrl-C): say both
+            summary.update(stop)
+            again = signals.name(got[-1] if got else signal.SIGINT)
+            summary["stop_message"] += f"; then {again} {note}"
+        else:
+            if not result.completed:
+                note += f" (the loop had stopped: {result.stop_message})"
+            summary.update(_stop_facts(got[0] if got else None, phase, note))
+        summary["files"] = list(written)
+        summary["files_missing"] = missing
+        summary["files_removed_partial"] = removed
+        try:
+            _write_summary(out, summary)
+        except OSError as exc:
+            raise _write_failed(scen, out, exc, phase) from None
+    return RunOutcome(summary=summary, result=result, out_dir=out)
+
+
+def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None, on_phase=None) -> RunOutcome:
     """Run a scenario and write its run folder.
 
     Parameters
     ----------
     scen : Scenario
     out_dir : str or Path
-        Created if needed; a previous ``summary.json`` there is removed first.
+        Created if needed; the files of an earlier run there are removed first
+        (:func:`prepare_run_folder`).
     progress : callable, optional
         ``progress(k, n)``.
     on_start : callable, optional
         Called once the kernels are compiled and the run itself begins.
+    on_phase : callable, optional
+        ``on_phase(name)`` on entering each phase of :data:`PHASES`.
 
     Returns
     -------
     RunOutcome
+        A run stopped by SIGINT or SIGTERM returns too, its summary saying so.
+
+    Raises
+    ------
+    ScenarioError
+        The folder cannot be used (see :func:`stale_files`).
+    RunWriteError
+        A file could not be written (its message says why); the run's files are removed.
     """
     out = Path(out_dir)
-    _prepare_folder(out)
+    prepare_run_folder(out)
+    identity = _run_identity(scen)
+    phase = _Phase(on_phase)
+    n_signals = len(signals.received())
     try:
         # a three-step dry run compiles (or loads from cache) every kernel, so that the run's
         # wall time measures the simulation alone; Ctrl-C here stops the run honestly too
+        phase("compile")
         c0 = time.perf_counter()
         simulate_scenario(scen, n_steps=3)
         compile_s = time.perf_counter() - c0
         if on_start is not None:
             on_start()
-        result, init, plant, controller = simulate_scenario(scen, progress=progress)
+        result, init, plant, controller = simulate_scenario(scen, progress=progress, on_phase=phase)
     except KeyboardInterrupt:
-        return _interrupted_before_start(scen, out)
-    rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows if a < scen.duration]
-    metrics = summary_metrics(result, rows)
-    idx = record_indices(result, scen.dt, scen.spec.outputs.record_rate_hz)
-    ts = timeseries(result, controller, idx)
-    if hasattr(plant, "slip_log"):
-        metrics["slip"], slip_ts = physics_validation(
-            plant, result.command, result.phi_dot, scen.duration, scen.spec.outputs.record_rate_hz
+        return _stopped_before_start(scen, out, phase.now, _signal_since(n_signals), identity)
+    stop = None
+    if result.stop_reason == StopReason.INTERRUPTED:  # the loop caught the signal; say which one
+        when = result.stop_message.replace("interrupted by the user ", "")
+        stop = _stop_facts(_signal_since(n_signals), "loop", f"in the loop {when}")
+    written: list[str] = []
+    summary = None
+    try:
+        phase("metrics")
+        rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows if a < scen.duration]
+        metrics = summary_metrics(result, rows)
+        idx = record_indices(result, scen.dt, scen.spec.outputs.record_rate_hz)
+        ts = timeseries(result, controller, idx)
+        if hasattr(plant, "slip_log"):
+            metrics["slip"], slip_ts = physics_validation(
+                plant, result.command, result.phi_dot, scen.duration, scen.spec.outputs.record_rate_hz
+            )
+            ts.update(slip_ts)
+        written.append(_write_timeseries(out, ts))
+        if scen.spec.outputs.figures:
+            phase("figures")
+            written += figures.write_figures(
+                result, scen.gamma, plant.geometry, [r[0] for r in rows[1:]], out
+            )
+        ns = result.controller_ns[result.controller_ns > 0]
+        summary = {
+            "scenario": scen.spec.name,
+            "scenario_file": str(scen.path),
+            "plant": scen.spec.plant.type,
+            "controller": scen.spec.controller.type,
+            "controller_variant": getattr(scen.spec.controller, "variant", None),
+            "control_rate_hz": scen.spec.control_rate_hz,
+            "control_mode": scen.spec.control_mode,
+            "seed": scen.spec.seed,
+            "duration_s": float(result.t[-1]),
+            "duration_requested_s": scen.duration,
+            "time_scale": scen.time_scale,
+            "completed": result.completed,
+            "stop_reason": result.stop_reason,
+            "stop_message": result.stop_message,
+            "initial": init,
+            "metrics": metrics,
+            "transversality_along_run": {
+                "sample_rate_hz": scen.spec.outputs.record_rate_hz,
+                "sigma_min_H_min": _nanmin(ts.get("sigma_min_H", [])),
+                "tf_gap_min": _nanmin(ts.get("tf_gap", [])),
+            },
+            "timing": {
+                "wall_s": result.wall_s,
+                "compile_or_load_s": compile_s,
+                "controller_us_median": float(np.median(ns)) / 1e3 if ns.size else None,
+                "controller_us_p99": float(np.percentile(ns, 99)) / 1e3 if ns.size else None,
+                "steps": int(result.t.size),
+                "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+            },
+            "files": list(written),
+            "versions": _versions(),
+            "command": " ".join(sys.argv),
+        }
+        _finish_summary(summary, identity, stop, result.completed)
+        phase("recording")
+        _write_recording(out, summary, scen, ts, plant, written)
+        _write_summary(out, summary)
+    except KeyboardInterrupt:
+        return _stopped_while_writing(
+            scen, out, result, summary, written, phase.now, signals.received()[n_signals:], identity, stop
         )
-        ts.update(slip_ts)
-    np.savez(out / "timeseries.npz", **ts)
-    files = ["timeseries.npz"]
-    if scen.spec.outputs.figures:
-        files += figures.write_figures(result, scen.gamma, plant.geometry, [r[0] for r in rows[1:]], out)
-    ns = result.controller_ns[result.controller_ns > 0]
-    summary = {
-        "scenario": scen.spec.name,
-        "scenario_file": str(scen.path),
-        "plant": scen.spec.plant.type,
-        "controller": scen.spec.controller.type,
-        "controller_variant": getattr(scen.spec.controller, "variant", None),
-        "control_rate_hz": scen.spec.control_rate_hz,
-        "control_mode": scen.spec.control_mode,
-        "seed": scen.spec.seed,
-        "duration_s": float(result.t[-1]),
-        "duration_requested_s": scen.duration,
-        "time_scale": scen.time_scale,
-        "completed": result.completed,
-        "stop_reason": result.stop_reason,
-        "stop_message": result.stop_message,
-        "initial": init,
-        "metrics": metrics,
-        "transversality_along_run": {
-            "sample_rate_hz": scen.spec.outputs.record_rate_hz,
-            "sigma_min_H_min": _nanmin(ts.get("sigma_min_H", [])),
-            "tf_gap_min": _nanmin(ts.get("tf_gap", [])),
-        },
-        "timing": {
-            "wall_s": result.wall_s,
-            "compile_or_load_s": compile_s,
-            "controller_us_median": float(np.median(ns)) / 1e3 if ns.size else None,
-            "controller_us_p99": float(np.percentile(ns, 99)) / 1e3 if ns.size else None,
-            "steps": int(result.t.size),
-            "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
-        },
-        "files": files,
-        "versions": _versions(),
-        "command": " ".join(sys.argv),
-    }
-    write_recording(out / "recording.rrd", summary, scen.text, ts, scen.gamma, plant.geometry)
-    summary["files"].append("recording.rrd")
-    tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2, allow_nan=False, default=_jsonable))
-    tmp.replace(out / "summary.json")
+    except OSError as exc:
+        raise _write_failed(scen, out, exc, phase.now) from None
     return RunOutcome(summary=summary, result=result, out_dir=out)
 
 
-__all__ = ["RunOutcome", "build_plant", "record_indices", "run_scenario", "simulate_scenario", "timeseries"]
+def _finish_summary(summary: dict, identity: dict, stop: dict | None, completed: bool) -> None:
+    """The run's identity and, for a run the loop stopped, the phase (and which signal)."""
+    summary.update(identity)
+    summary.update(stop or {"stop_phase": None if completed else "loop"})
+    summary["files_missing"] = []
+
+
+def _recording_failed(path: Path, exc: RuntimeError) -> OSError:
+    """Rerun's file writer reports a failed write as a RuntimeError, without the errno: a full
+    disk is told by the space left."""
+    try:
+        full = os.statvfs(path.parent).f_bavail == 0
+    except OSError:
+        full = False
+    if full:
+        return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+    return OSError(errno.EIO, f"the Rerun file writer failed: {exc}", str(path))
+
+
+def _write_recording(out: Path, summary: dict, scen: Scenario, ts: dict, plant, written: list[str]) -> None:
+    """``recording.rrd``; listed among the files (and in the summary) once complete."""
+    try:
+        write_recording(out / "recording.rrd", summary, scen.text, ts, scen.gamma, plant.geometry)
+    except RuntimeError as exc:
+        raise _recording_failed(out / "recording.rrd", exc) from None
+    written.append("recording.rrd")
+    summary["files"] = list(written)
+
+
+__all__ = [
+    "PHASES",
+    "RUN_FILES",
+    "RunOutcome",
+    "build_plant",
+    "prepare_run_folder",
+    "record_indices",
+    "run_scenario",
+    "simulate_scenario",
+    "stale_files",
+    "timeseries",
+]
