@@ -1,19 +1,30 @@
 """The command line of snakectl.
 
-``snakectl run SCENARIO... [--out DIR] [--plant P] [--set key=value ...]`` runs scenarios
-headless (a progress bar on a terminal); ``snakectl check ...`` runs them and holds each to its
-``expect:`` bounds; ``snakectl validate SCENARIO...`` checks the files against the schema;
-``snakectl tf-check SCENARIO...`` prints the transversality certificate over the reference
-shapes a scenario visits. ``--plugin MODULE`` (any command, repeatable) imports a module or a
-``.py`` file first, so that the components it registers can be named in scenarios
-(``docs/extending.md``).
+``snakectl run SCENARIO... [--out DIR] [--plant P] [--set key=value ...] [--progress MODE]`` runs
+scenarios headless (a progress bar on a terminal); ``snakectl check ...`` runs them and holds
+each to its ``expect:`` bounds; ``snakectl validate SCENARIO...`` checks the files against the
+schema; ``snakectl tf-check SCENARIO...`` prints the transversality certificate over the
+reference shapes a scenario visits; ``snakectl --version`` prints the package's version.
+``--plugin MODULE`` (any command, repeatable) imports a module or a ``.py`` file first, so that
+the components it registers can be named in scenarios (``docs/extending.md``).
 
 Exit status: 0 when every run completed (check: every bound held; tf-check: every margin above
-the threshold), 1 when a run stopped early or failed (its folder still holds what it recorded and
-a summary saying why; check: a bound violated; tf-check: a margin below the threshold); a batch
-goes on after a failed run. 2 for input that cannot be run (a missing or
-malformed scenario, an unknown key, a value out of range, a singular initial shape): then a
-one-paragraph message names the file, the key and the fix, and no run folder is written.
+the threshold; --version); 1 when a run stopped early or failed (its folder still holds what it
+recorded and a summary saying why; check: a bound violated; tf-check: a margin below the
+threshold; a run folder that could not be written for lack of space); a batch goes on after a
+failed run. 2 for input that cannot be run (a missing or malformed scenario, an unknown key, a
+value out of range, a singular initial shape, a scenario name that is not one safe folder name,
+two scenarios of a batch with the same name, an --out that is empty, not writable or a folder
+snakectl did not write): then a one-paragraph message names the file, the key and the fix, and
+no run folder is written. 130 on SIGINT (Ctrl-C) and 143 on SIGTERM, in any phase: the run in
+progress ends with a summary that says ``completed: false``, ``stop_reason: interrupted`` or
+``terminated`` and its ``stop_phase`` (or, before any run started, with nothing written), and
+the batch stops there.
+
+With ``--progress lines`` the command announces on stderr ``snakectl: phase imports`` as it
+starts, then for each run ``NAME: phase P`` as the run enters each phase P of
+:data:`snakectl.io.run.PHASES` (compile, settle, loop, metrics, figures, recording), besides
+``NAME: started`` and a line per tenth of the loop.
 """
 
 from __future__ import annotations
@@ -22,15 +33,21 @@ import argparse
 import hashlib
 import importlib
 import importlib.util
-import signal
+import itertools
 import sys
 import traceback
+from importlib import metadata
 from pathlib import Path
+
+from snakectl.core import signals
+
+if __name__ == "__main__":  # python -m: before the slower imports below (main installs them too)
+    signals.install()
 
 import yaml
 
 from snakectl.core import registry
-from snakectl.io.errors import ScenarioError
+from snakectl.io.errors import RunWriteError, ScenarioError
 
 EXIT_OK = 0
 EXIT_RUN_STOPPED = 1
@@ -67,6 +84,11 @@ class _Progress:
     def started(self) -> None:
         if self.mode == "lines":
             print(f"{self.label}: started", file=sys.stderr, flush=True)
+
+    def phase(self, name: str) -> None:
+        """``NAME: phase P`` (``lines`` only) as the run enters phase P: scripts wait on it."""
+        if self.mode == "lines":
+            print(f"{self.label}: phase {name}", file=sys.stderr, flush=True)
 
     def __call__(self, k: int, n: int) -> None:
         frac = k / max(1, n - 1)
@@ -118,29 +140,88 @@ def _report(scen, s: dict, out: Path) -> str:
     return "; ".join(parts)
 
 
+def _run_folder(args, scen, n_scenarios: int) -> Path:
+    if args.out is None:
+        return Path("runs") / scen.spec.name
+    if n_scenarios == 1:
+        return Path(args.out)
+    return Path(args.out) / scen.spec.name
+
+
+def _check_folders(args, scenarios) -> list[Path]:
+    """The run folder of each scenario, refused before anything runs if two scenarios would
+    share one or a folder cannot be used (:func:`snakectl.io.run.stale_files`)."""
+    from snakectl.io.run import stale_files
+
+    folders = [_run_folder(args, scen, len(scenarios)) for scen in scenarios]
+    first: dict[Path, object] = {}
+    for scen, out in zip(scenarios, folders, strict=True):
+        other = first.setdefault(out, scen)
+        if other is not scen:
+            raise ScenarioError(
+                str(scen.path),
+                "name",
+                f"the name {scen.spec.name!r} is also the name of {other.path} in this batch: both runs "
+                f"would write the folder {out}.",
+                "give each scenario of a batch its own name (or run them one at a time with --out).",
+            )
+    for out in folders:
+        stale_files(out)
+    return folders
+
+
+def _signalled(got: tuple[int, ...], name: str, out: Path, rest: list[str]) -> int:
+    """The batch stops at the first signal: say where, and exit 128 + the signal's number."""
+    left = f"; not run: {', '.join(rest)}" if rest else ""
+    state = (
+        "its summary says where it stopped"
+        if (out / "summary.json").is_file()
+        else "no summary was written, it holds no result"
+    )
+    print(
+        f"snakectl: {signals.name(got[0])} received during the run {name}: the batch stops ({out}: "
+        f"{state}){left}.",
+        file=sys.stderr,
+    )
+    return signals.exit_status(got[0])
+
+
 def _run_all(args, check: bool) -> int:
     from snakectl.analysis.checks import check_expectations
     from snakectl.io.loading import load_scenario
     from snakectl.io.run import run_scenario
 
+    if args.out is not None and not args.out.strip():
+        raise ScenarioError(
+            "--out",
+            None,
+            "the output folder is empty.",
+            "give --out a folder path, or leave it out (runs/NAME).",
+        )
     overrides = _overrides(args)
-    # every file is validated before anything runs: bad input runs nothing
+    # every file and every run folder is checked before anything runs: bad input runs nothing
     scenarios = [load_scenario(p, overrides) for p in args.scenarios]
+    folders = _check_folders(args, scenarios)
     status = EXIT_OK
-    for scen in scenarios:
-        if args.out is None:
-            out = Path("runs") / scen.spec.name
-        elif len(scenarios) == 1:
-            out = Path(args.out)
-        else:
-            out = Path(args.out) / scen.spec.name
+    for i, (scen, out) in enumerate(zip(scenarios, folders, strict=True)):
+        rest = [s.spec.name for s in scenarios[i + 1 :]]
         bar = _Progress(scen.spec.name, args.progress)
+        n0 = len(signals.received())
         try:
-            outcome = run_scenario(scen, out, progress=bar, on_start=bar.started)
+            outcome = run_scenario(scen, out, progress=bar, on_start=bar.started, on_phase=bar.phase)
+            bar.done()
+        except KeyboardInterrupt:  # a signal where the run could not catch it (e.g. a second one)
+            bar.done()
+            return _signalled(signals.received()[n0:] or (2,), scen.spec.name, out, rest)
         except ScenarioError as exc:
             bar.done()
             print(exc.message, file=sys.stderr)
             status = max(status, EXIT_BAD_INPUT)
+            continue
+        except RunWriteError as exc:
+            bar.done()
+            print(exc.message, file=sys.stderr)
+            status = max(status, exc.status)
             continue
         except Exception as exc:  # a failing run must not stop the batch; report it and go on
             bar.done()
@@ -151,9 +232,12 @@ def _run_all(args, check: bool) -> int:
             )
             status = max(status, EXIT_RUN_STOPPED)
             continue
-        bar.done()
         s = outcome.summary
-        print(_report(scen, s, out))
+        got = signals.received()[n0:]
+        with signals.deferred():  # the report of a run that a signal stopped is printed whole
+            print(_report(scen, s, out), flush=True)
+        if got:
+            return _signalled(got, scen.spec.name, out, rest)
         if not s["completed"] and not check:
             status = max(status, EXIT_RUN_STOPPED)
         if check:  # a check fails on a violated bound only (a scenario may expect its run to stop)
@@ -312,10 +396,24 @@ def _add_common(sp) -> None:
     )
 
 
+def _version() -> str:
+    try:
+        return metadata.version("snakectl")
+    except metadata.PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+def _announces_phases(argv: list[str]) -> bool:
+    """``--progress lines`` among the arguments, read before argparse (whose parser needs the
+    slow imports that the ``imports`` phase announces)."""
+    return "--progress=lines" in argv or ("--progress", "lines") in itertools.pairwise(argv)
+
+
 def build_parser() -> argparse.ArgumentParser:
     import snakectl.plants  # noqa: F401  (registers the built-in plants: the --plant choices)
 
     p = argparse.ArgumentParser(prog="snakectl", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"snakectl {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
     for name, func, help_ in (
         ("run", _cmd_run, "run scenarios headless and write their run folders"),
@@ -357,11 +455,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    # Ctrl-C must stop a run cleanly even when the shell started us with SIGINT ignored (as it
-    # does for background jobs): the loops turn it into a run that stops with what it recorded
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    args = build_parser().parse_args(argv)
+    # again here, for callers that import this module with other handlers in place
+    previous = signals.install()
     try:
+        return _main(argv)
+    finally:
+        signals.restore(previous)
+
+
+def _main(argv) -> int:
+    n0 = len(signals.received())
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        if _announces_phases(argv):
+            print("snakectl: phase imports", file=sys.stderr, flush=True)
+        args = build_parser().parse_args(argv)
         for name in args.plugin or []:
             _load_plugin(name)
         if getattr(args, "plant", None) and args.plant not in registry.types("plant"):
@@ -375,6 +483,10 @@ def main(argv=None) -> int:
     except ScenarioError as exc:
         print(exc.message, file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:  # outside a run (imports, validation): nothing was written
+        got = signals.received()[n0:] or (2,)
+        print(f"snakectl: {signals.name(got[0])} received outside a run: stopped.", file=sys.stderr)
+        return signals.exit_status(got[0])
 
 
 if __name__ == "__main__":

@@ -124,10 +124,10 @@ def test_sigint_midway_keeps_a_valid_recording_and_says_so(tmp_path):
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
     stderr = "".join(seen) + stderr
-    assert proc.returncode == 1, stdout + stderr
+    assert proc.returncode == 130, stdout + stderr  # 128 + SIGINT, as a shell reports it
     assert "Traceback" not in stderr
     s = json.loads((out / "summary.json").read_text())
-    assert s["completed"] is False and s["stop_reason"] == "interrupted"
+    assert s["completed"] is False and s["stop_reason"] == "interrupted" and s["stop_phase"] == "loop"
     assert 0.0 < s["duration_s"] < 3600.0
     assert any("started" in ln for ln in seen), seen
     verify(out / "recording.rrd")
