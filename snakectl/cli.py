@@ -225,6 +225,8 @@ def _run_all(args, check: bool) -> int:
             continue
         except Exception as exc:  # a failing run must not stop the batch; report it and go on
             bar.done()
+            if signals.received()[n0:]:  # a library turned the signal into its own error
+                return _signalled(signals.received()[n0:], scen.spec.name, out, rest)
             print(
                 f"{scen.spec.name}: FAILED ({type(exc).__name__}: {exc}); "
                 f"the run folder {out} has no summary.",
@@ -457,6 +459,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     # again here, for callers that import this module with other handlers in place
     previous = signals.install()
+    # kept after main returns: the destructors of half-built objects run at interpreter exit
+    if not getattr(sys.unraisablehook, "snakectl", False):
+        sys.unraisablehook = _quiet_unraisable(sys.unraisablehook)
     try:
         return _main(argv)
     finally:
@@ -487,6 +492,28 @@ def _main(argv) -> int:
         got = signals.received()[n0:] or (2,)
         print(f"snakectl: {signals.name(got[0])} received outside a run: stopped.", file=sys.stderr)
         return signals.exit_status(got[0])
+    except Exception:
+        got = signals.received()[n0:]
+        if not got:
+            raise
+        # a library imported meanwhile turned the signal into an error of its own
+        print(f"snakectl: {signals.name(got[0])} received outside a run: stopped.", file=sys.stderr)
+        return signals.exit_status(got[0])
+
+
+def _quiet_unraisable(previous):
+    """After a stop signal, an error in a destructor (an object a signal left half-built) is one
+    line, not a traceback; before it, Python's own report."""
+
+    def hook(unraisable) -> None:
+        if signals.received():
+            name = type(unraisable.exc_value).__name__
+            print(f"snakectl: ignored after the signal: {name} in {unraisable.object!r}", file=sys.stderr)
+        else:
+            previous(unraisable)
+
+    hook.snakectl = True
+    return hook
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ _deferring = 0
 class Signalled(KeyboardInterrupt):
     """A stop signal arrived (``signum``: SIGINT or SIGTERM)."""
 
-    def __init__(self, signum: int | str = signal.SIGINT):
+    def __init__(self, signum: int | str = signal.SIGINT, *_more):
         if isinstance(signum, int):
             message = signal.Signals(signum).name
         else:  # re-raised by a library as type(exc)(its own message), as dm_control's mjcf does
