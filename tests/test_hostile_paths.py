@@ -8,6 +8,7 @@ Every case runs the real CLI in its own folder (``cwd=tmp_path``), so that a nam
 
 from __future__ import annotations
 
+from importlib import metadata
 from pathlib import Path
 
 import pytest
@@ -101,3 +102,10 @@ def test_a_safe_unusual_name_runs(tmp_path: Path):
     assert s is not None and s["completed"] is True
     assert summary(folder)["scenario"] == name
     assert {p.split("/")[0] for p in tree(tmp_path)} == {"ok.yaml", "runs"}
+
+
+def test_version_prints_the_package_version(tmp_path: Path):
+    proc = cli(tmp_path, "--version")
+    assert_exit(proc, 0)
+    assert proc.stdout.strip() == f"snakectl {metadata.version('snakectl')}"
+    assert tree(tmp_path) == set()
