@@ -188,6 +188,7 @@ def _signalled(got: tuple[int, ...], name: str, out: Path, rest: list[str]) -> i
 
 def _run_all(args, check: bool) -> int:
     from snakectl.analysis.checks import check_expectations
+    from snakectl.io.budget import check_budget
     from snakectl.io.loading import load_scenario
     from snakectl.io.run import run_scenario
 
@@ -202,6 +203,8 @@ def _run_all(args, check: bool) -> int:
     # every file and every run folder is checked before anything runs: bad input runs nothing
     scenarios = [load_scenario(p, overrides) for p in args.scenarios]
     folders = _check_folders(args, scenarios)
+    for scen, out in zip(scenarios, folders, strict=True):  # memory and disk, before any run
+        check_budget(scen, out, scen.build_controller().signals.size)
     status = EXIT_OK
     for i, (scen, out) in enumerate(zip(scenarios, folders, strict=True)):
         rest = [s.spec.name for s in scenarios[i + 1 :]]

@@ -343,7 +343,9 @@ def test_valid_base_runs_and_writes_summary(tmp_path: Path):
         assert w["t1"] >= t1 - 1e-9
     timing = summary["timing"]
     assert timing["wall_s"] > 0
-    assert timing["controller_us_median"] is not None and timing["controller_us_median"] > 0
+    # the base scenario is the continuous-time loop: its time is the kernel's, per control step
+    assert timing["controller_timing"] == "continuous" and timing["controller_us_median"] is None
+    assert timing["loop_us_per_control_step"] > 0
 
 
 def test_base_loads_via_api(tmp_path: Path):

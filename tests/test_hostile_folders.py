@@ -11,12 +11,15 @@ from __future__ import annotations
 import json
 import os
 import re
+import signal
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 import rerun.chunk as rrc
 from hostile_cli import (
+    TIMEOUT_S,
     assert_bad_input,
     assert_consistent,
     assert_exit,
@@ -26,6 +29,8 @@ from hostile_cli import (
     summary,
     tree,
 )
+
+from conftest import RERUN_ENV
 
 #: Subprocesses and whole runs: seconds each.
 pytestmark = pytest.mark.slow
@@ -139,25 +144,50 @@ def _mount_tmpfs(point: Path, options: str) -> None:
 
 
 @pytest.fixture
-def tiny_disk(tmp_path: Path):
-    """A 64 kB file system: room for the time series of a 0.5 s run, not for a figure or the
-    recording."""
-    point = tmp_path / "tiny"
-    _mount_tmpfs(point, "size=64k")
+def small_disk(tmp_path: Path):
+    """A 1 MB file system: room for a 0.5 s run as estimated before it starts."""
+    point = tmp_path / "small"
+    _mount_tmpfs(point, "size=1m")
     yield point
     subprocess.run(["umount", str(point)], check=True)
 
 
+def _fill(disk: Path) -> None:
+    """Write zeros into ``disk`` until it is full."""
+    with open(disk / "filler", "wb", buffering=0) as f:  # unbuffered: closing writes nothing more
+        try:
+            while True:
+                f.write(b"\0" * 4096)
+        except OSError:
+            pass
+
+
 @pytest.mark.parametrize(("figures", "phase"), [(False, "recording"), (True, "figures")])
-def test_a_full_disk_is_told_and_leaves_no_partial_result(figures: bool, phase: str, tiny_disk, tmp_path):
+def test_a_full_disk_is_told_and_leaves_no_partial_result(figures: bool, phase: str, small_disk, tmp_path):
+    """The run fits when it starts; when it announces ``phase``, it is paused, the disk is filled
+    and it goes on: the write of that phase fails for want of space, deterministically."""
     path = scenario(tmp_path, name="full", figures=figures)
-    out = tiny_disk / "run"
-    proc = cli(tmp_path, "run", str(path), "--out", str(out))
-    assert_exit(proc, 1)
-    assert "the disk is full" in proc.stderr, proc.stderr
-    assert str(out) in proc.stderr, proc.stderr
-    assert f"phase {phase}" in proc.stderr, proc.stderr
-    assert "Fix:" in proc.stderr
+    out = small_disk / "run"
+    cmd = [sys.executable, "-m", "snakectl.cli", "run", str(path), "--out", str(out), "--progress", "lines"]
+    proc = subprocess.Popen(
+        cmd, cwd=tmp_path, env=RERUN_ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    err = []
+    for line in proc.stderr:
+        err.append(line)
+        if line.strip() == f"full: phase {phase}":
+            os.kill(proc.pid, signal.SIGSTOP)
+            _fill(small_disk)
+            os.kill(proc.pid, signal.SIGCONT)
+            break
+    stdout, rest = proc.communicate(timeout=TIMEOUT_S)
+    stderr = "".join(err) + rest
+    assert proc.returncode == 1, stderr
+    assert "Traceback" not in stdout + stderr, stderr
+    assert "the disk is full" in stderr, stderr
+    assert str(out) in stderr, stderr
+    assert f"phase {phase}" in stderr, stderr
+    assert "Fix:" in stderr
     assert out.is_dir() and listing(out) == set(), listing(out)
 
 

@@ -83,4 +83,26 @@ def deferred() -> Iterator[None]:
         _deferring -= 1
 
 
-__all__ = ["STOP_SIGNALS", "Signalled", "deferred", "exit_status", "install", "name", "received", "restore"]
+@contextmanager
+def atomic() -> Iterator[None]:
+    """Within the block, a stop signal waits; once the block is done it is raised
+    (:class:`Signalled`): the block runs whole or not at all, and the signal is not lost."""
+    n = len(_received)
+    with deferred():
+        yield
+    got = _received[n:]
+    if got:
+        raise Signalled(got[0])
+
+
+__all__ = [
+    "STOP_SIGNALS",
+    "Signalled",
+    "atomic",
+    "deferred",
+    "exit_status",
+    "install",
+    "name",
+    "received",
+    "restore",
+]

@@ -39,6 +39,7 @@ from snakectl.analysis.slip import physics_validation
 from snakectl.core import signals
 from snakectl.core.stop import StopReason
 from snakectl.io import figures
+from snakectl.io.budget import check_budget, record_stride
 from snakectl.io.errors import RunWriteError, ScenarioError
 from snakectl.io.recording import write_empty_recording, write_recording
 from snakectl.io.scenario import RESERVED_COLUMNS, Scenario
@@ -151,11 +152,6 @@ def _versions() -> dict:
         except metadata.PackageNotFoundError:
             out[pkg] = None
     return out
-
-
-def record_stride(dt: float, rate_hz: float) -> int:
-    """One control instant in this many is recorded at ``rate_hz`` (the last always is)."""
-    return max(1, round(1.0 / (rate_hz * dt)))
 
 
 def timeseries(result: RunResult, controller, idx: np.ndarray) -> dict[str, np.ndarray]:
@@ -523,6 +519,7 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None, on_phase
         A file could not be written (its message says why); the run's files are removed.
     """
     out = Path(out_dir)
+    check_budget(scen, out, scen.build_controller().signals.size)  # refused before any file
     prepare_run_folder(out)
     identity = _run_identity(scen)
     phase = _Phase(on_phase)

@@ -18,6 +18,7 @@ import numpy as np
 from numba import types
 
 from snakectl.control.base import CMD, CONTINUOUS_PROJECT, CONTINUOUS_RHS, ContinuousForm
+from snakectl.core import signals as stop_signals
 from snakectl.core.stop import StopReason
 from snakectl.kinematics.snake import det_A_phi, near_singular
 from snakectl.lie.jit import jit_signature
@@ -223,16 +224,21 @@ def run_continuous(
                 why = Stop(StopReason.NON_FINITE, f"the closed loop became non-finite at t = {t_stop:.4f} s")
             if code in (_NEAR_SINGULAR, _NON_FINITE) and k < m:
                 k += 1  # the sample the stop was detected on is kept
-            if k > 0:
-                chunk = RunResult.from_buffers(
-                    rh.take(slice(0, None, 2)), state, ctrl, signals, tns, k, why, wall
-                )
-                recorder(k0, chunk)
-                if on_chunk is not None:
-                    on_chunk(k0, chunk)
-            k0 += k
-    except KeyboardInterrupt:  # between chunks, or in a sink
-        why = interrupted_stop(k0 * dt)
+            with stop_signals.atomic():  # the sinks fold a chunk whole, or a signal waits for them
+                if k > 0:
+                    chunk = RunResult.from_buffers(
+                        rh.take(slice(0, None, 2)), state, ctrl, signals, tns, k, why, wall
+                    )
+                    recorder(k0, chunk)
+                    if on_chunk is not None:
+                        on_chunk(k0, chunk)
+                k0 += k
+    except KeyboardInterrupt:  # between chunks
+        if recorder.samples == 0:
+            raise  # nothing was recorded: the run stopped before its first step
+        why = interrupted_stop(max(0, k0 - 1) * dt)
+    if recorder.samples == 0 and why is not None and why.reason == StopReason.INTERRUPTED:
+        raise KeyboardInterrupt(why.message)
     return recorder.result(why, wall)
 
 

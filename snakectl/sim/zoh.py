@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from snakectl.control.base import CMD, Controller, Observation
+from snakectl.core import signals
 from snakectl.core.stop import StopReason
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Plant, PlantError
 from snakectl.reference.table import Reference, ReferenceSamples
@@ -114,14 +115,19 @@ def run_zoh(
                     plant, controller, cref, dt, stop, state, ctrl, tns, final, k0, n, progress, every
                 )
             wall += time.perf_counter() - wall0
-            if m > 0:
-                chunk = RunResult.from_buffers(cref, state, ctrl, controller.signals, tns, m, why, wall)
-                recorder(k0, chunk)
-                if on_chunk is not None:
-                    on_chunk(k0, chunk)
-            k0 += m
-    except KeyboardInterrupt:  # between chunks, or in a sink
-        why = interrupted_stop(k0 * dt)
+            with signals.atomic():  # the sinks fold a chunk whole, or a signal waits for them
+                if m > 0:
+                    chunk = RunResult.from_buffers(cref, state, ctrl, controller.signals, tns, m, why, wall)
+                    recorder(k0, chunk)
+                    if on_chunk is not None:
+                        on_chunk(k0, chunk)
+                k0 += m
+    except KeyboardInterrupt:  # between chunks
+        if recorder.samples == 0:
+            raise  # nothing was recorded: the run stopped before its first control step
+        why = interrupted_stop(max(0, k0 - 1) * dt)
+    if recorder.samples == 0 and why is not None and why.reason == StopReason.INTERRUPTED:
+        raise KeyboardInterrupt(why.message)
     return recorder.result(why, wall)
 
 
