@@ -17,6 +17,124 @@ from snakectl.kinematics.snake import det_A_phi, near_singular
 #: Most control instants a run may have (duration x control rate).
 MAX_STEPS = 5e7
 _MAX_STEPS_TEXT = "5e7"
+#: Largest scenario file, bytes: the shipped ones are under 4 KiB; a bigger file is a mistake
+#: (a data file given by accident) and is refused before it is read or parsed.
+MAX_FILE_BYTES = 1 << 20
+#: Deepest nesting of mappings and lists in a scenario file; the schema needs 5 levels, and a
+#: deeper document would exhaust Python's recursion in the parser or the validator.
+MAX_DEPTH = 64
+
+
+#: Most values a scenario file may expand to once its aliases are resolved (the shipped ones
+#: have a few hundred): a bound on a file that is small but expands without end ("billion laughs").
+MAX_NODES = 100_000
+
+
+class _StructureError(yaml.MarkedYAMLError):
+    """A document the loader refuses by its shape; ``key`` is the dotted key it was found at."""
+
+    def __init__(self, key: str | None, problem: str, mark, fix: str):
+        super().__init__(None, None, problem, mark)
+        self.key = key
+        self.fix = fix
+
+
+class StrictLoader(yaml.SafeLoader):
+    """A SafeLoader that stops composing deeper than :data:`MAX_DEPTH` levels (before Python's
+    own recursion limit is reached), with the line it got to."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _StructureError(
+                    None,
+                    f"the nesting is deeper than {MAX_DEPTH} levels",
+                    self.peek_event().start_mark,
+                    f"flatten the document: a scenario needs a few levels, at most {MAX_DEPTH}.",
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def _dotted(path: tuple) -> str:
+    return "".join(
+        f"[{p}]" if isinstance(p, int) else (("." if i else "") + str(p)) for i, p in enumerate(path)
+    )
+
+
+def _check_nodes(root) -> None:
+    """Refuse duplicate keys (at any depth, with the dotted key and both lines), aliases that
+    contain themselves, and a document that expands to more than :data:`MAX_NODES` values."""
+    sizes: dict[int, int] = {}
+    checked: set[int] = set()
+
+    def walk(node, path: tuple, ancestors: frozenset) -> int:
+        if id(node) in ancestors:
+            raise _StructureError(
+                _dotted(path) or None,
+                "an alias refers to the mapping or list that contains it, so the value nests without end",
+                node.start_mark,
+                "remove the self-referring alias (*name inside the value marked &name).",
+            )
+        if id(node) in sizes:
+            return sizes[id(node)]
+        n = 1
+        inside = ancestors | {id(node)}
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key_node, value_node in node.value:
+                key = key_node.value if isinstance(key_node, yaml.ScalarNode) else None
+                if key is not None and id(node) not in checked:
+                    if key in seen:
+                        raise _StructureError(
+                            _dotted((*path, key)),
+                            f"the key '{key}' appears a second time in the same mapping, first at line "
+                            f"{seen[key].start_mark.line + 1}, again",
+                            key_node.start_mark,
+                            "keep one of the two entries (YAML would silently use the last one).",
+                        )
+                    seen[key] = key_node
+                n += walk(value_node, (*path, key if key is not None else "?"), inside)
+            checked.add(id(node))
+        elif isinstance(node, yaml.SequenceNode):
+            for i, item in enumerate(node.value):
+                n += walk(item, (*path, i), inside)
+        if n > MAX_NODES:
+            raise _StructureError(
+                _dotted(path) or None,
+                f"the document expands to more than {MAX_NODES} values once its aliases are resolved",
+                node.start_mark,
+                "write the scenario without nested aliases; the shipped ones hold a few hundred values.",
+            )
+        sizes[id(node)] = n
+        return n
+
+    walk(root, (), frozenset())
+
+
+def parse_yaml(text: str):
+    """Parse scenario YAML: safe tags only, no duplicate keys, bounded depth and size.
+
+    Raises
+    ------
+    yaml.YAMLError
+        For a syntax error, or a refused structure (then with ``key`` and ``fix`` attributes).
+    """
+    loader = StrictLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_nodes(node)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
 
 
 def load_scenario(path, overrides: dict | None = None) -> Scenario:
@@ -46,6 +164,14 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
             "the file does not exist." if not p.exists() else "this is not a file.",
             "give the path of a scenario YAML file, e.g. scenarios/paper_section5.yaml.",
         )
+    size = p.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise ScenarioError(
+            str(p),
+            None,
+            f"the file has {size} bytes, more than the {MAX_FILE_BYTES} (1 MiB) a scenario may have.",
+            "give the scenario file itself (a few KiB of YAML), not a data file.",
+        )
     try:
         text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -56,11 +182,13 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
             "check its permissions and that it is UTF-8 text.",
         ) from None
     try:
-        data = yaml.safe_load(text)
+        data = parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         prob = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        if isinstance(exc, _StructureError):
+            raise ScenarioError(str(p), exc.key, f"{prob} (line {mark.line + 1}).", exc.fix) from None
         raise ScenarioError(
             str(p),
             None,
@@ -224,4 +352,13 @@ def check_semantics(scen: Scenario) -> None:
         )
 
 
-__all__ = ["MAX_STEPS", "check_semantics", "load_scenario"]
+__all__ = [
+    "MAX_DEPTH",
+    "MAX_FILE_BYTES",
+    "MAX_NODES",
+    "MAX_STEPS",
+    "StrictLoader",
+    "check_semantics",
+    "load_scenario",
+    "parse_yaml",
+]
