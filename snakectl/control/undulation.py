@@ -17,7 +17,7 @@ from pydantic import Field
 
 from snakectl.control.base import ControllerBase, Observation, Signals
 from snakectl.core.registry import register
-from snakectl.core.spec import NonNegativeFloat, PositiveFloat, Spec, Vec2
+from snakectl.core.spec import Spec, Vec2, bounded
 from snakectl.kinematics.snake import nominal_stance
 
 
@@ -30,15 +30,15 @@ class UndulationSpec(Spec):
     """gamma*, rad: only places the frame R_c whose pose is recorded (and R_c on the MuJoCo model)."""
     amplitude: Annotated[float, Field(ge=0.0, lt=math.pi)] = 0.4
     """Amplitude A, rad."""
-    frequency_hz: PositiveFloat = 0.1
-    """Frequency f, Hz."""
-    phase_lag: float = math.pi / 2
-    """Lag of joint 2 behind joint 1, rad."""
+    frequency_hz: bounded(0.0, 100.0) = 0.1
+    """Frequency f, Hz (at most 100: the servos cannot follow faster)."""
+    phase_lag: bounded(-1e3, 1e3, lo_open=False) = math.pi / 2
+    """Lag of joint 2 behind joint 1, rad (within +-1e3)."""
     centre: Vec2 | Literal["nominal"] = "nominal"
     """Centre shape ``[phi1, phi2]``, rad, or ``nominal`` for (2 gamma*, -2 gamma*)."""
-    ramp_s: NonNegativeFloat = 2.0
-    """Duration of the amplitude ramp from 0, s."""
-    k_phi: NonNegativeFloat = 2.0
+    ramp_s: bounded(0.0, 1e6, lo_open=False) = 2.0
+    """Duration of the amplitude ramp from 0, s (at most 1e6)."""
+    k_phi: bounded(0.0, 1e4, lo_open=False) = 2.0
     """Gain of the joint-angle correction added to the feedforward rate, 1/s (0: pure feedforward). The
     velocity actuators lag under load, so pure feedforward lets the shape drift; the correction keeps the
     joints on the gait without looking at the body's motion.

@@ -50,4 +50,65 @@ Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 #: Two floats.
 Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
 
-__all__ = ["NonNegativeFloat", "PositiveFloat", "Spec", "Vec2", "Vec3"]
+
+# Magnitude bounds. Every float64 key could otherwise take values near 1e308, where the first
+# product overflows; each bound is far beyond anything the snake (2 m long, joint rates of tens
+# of rad/s) can do, and well inside the range where its arithmetic stays exact enough.
+
+#: Largest |coordinate| of a position, m: 1000 km, where float64 still resolves 1e-10 m.
+MAX_POSITION_M = 1e6
+#: Largest |velocity| of a reference, m/s or rad/s (the snake's servos reach 40 rad/s).
+MAX_SPEED = 100.0
+#: Largest |slope| of a reference velocity, m/s^2 or rad/s^2 (100 g).
+MAX_ACCELERATION = 1000.0
+#: Latest time a scenario may name, s (116 days; control steps are bounded separately).
+MAX_TIME_S = 1e7
+#: Largest rate of anything sampled, Hz (the control rate's own bound).
+MAX_RATE_HZ = 1e5
+
+#: A position coordinate (or a heading), |x| <= 1e6 m (rad).
+Coordinate = Annotated[float, Field(ge=-MAX_POSITION_M, le=MAX_POSITION_M, allow_inf_nan=False)]
+#: A planar pose (x m, y m, theta rad), each |.| <= 1e6.
+Pose = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
+#: A body velocity (m/s, m/s, rad/s), each |.| <= 100.
+Velocity3 = Annotated[
+    list[Annotated[float, Field(ge=-MAX_SPEED, le=MAX_SPEED, allow_inf_nan=False)]],
+    Field(min_length=3, max_length=3),
+]
+#: The slope of a body velocity (m/s^2, m/s^2, rad/s^2), each |.| <= 1000.
+Acceleration3 = Annotated[
+    list[Annotated[float, Field(ge=-MAX_ACCELERATION, le=MAX_ACCELERATION, allow_inf_nan=False)]],
+    Field(min_length=3, max_length=3),
+]
+#: A time or duration, 0 < t <= 1e7 s.
+Duration = Annotated[float, Field(gt=0.0, le=MAX_TIME_S, allow_inf_nan=False)]
+#: A sampling rate, 0 < f <= 1e5 Hz.
+Rate = Annotated[float, Field(gt=0.0, le=MAX_RATE_HZ, allow_inf_nan=False)]
+
+
+def bounded(lo: float | None = None, hi: float | None = None, *, lo_open: bool = True) -> type:
+    """A finite float in (lo, hi] (``[lo, hi]`` with ``lo_open=False``); None: no bound on that side."""
+    low = {} if lo is None else ({"gt": lo} if lo_open else {"ge": lo})
+    high = {} if hi is None else {"le": hi}
+    return Annotated[float, Field(allow_inf_nan=False, **low, **high)]
+
+
+__all__ = [
+    "MAX_ACCELERATION",
+    "MAX_POSITION_M",
+    "MAX_RATE_HZ",
+    "MAX_SPEED",
+    "MAX_TIME_S",
+    "Acceleration3",
+    "Coordinate",
+    "Duration",
+    "NonNegativeFloat",
+    "Pose",
+    "PositiveFloat",
+    "Rate",
+    "Spec",
+    "Vec2",
+    "Vec3",
+    "Velocity3",
+    "bounded",
+]

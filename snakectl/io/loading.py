@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import yaml
 from pydantic import ValidationError
 
@@ -329,6 +330,33 @@ def check_semantics(scen: Scenario) -> None:
                 f"{spec.controller.type} controller.",
                 "use control_mode: zoh.",
             )
+    if scen.dt > scen.duration:
+        raise ScenarioError(
+            path,
+            "control_rate_hz",
+            f"the control period 1 / control_rate_hz = {scen.dt:.4g} s is longer than the run "
+            f"({scen.duration:g} s): the controller would act once, at t = 0.",
+            f"raise control_rate_hz to at least {1.0 / scen.duration:.4g} Hz, or lengthen 'duration'.",
+        )
+    record = spec.outputs.record_rate_hz
+    if record > spec.control_rate_hz * (1.0 + 1e-12):
+        # refused rather than clamped: a time series at another rate than the file says would
+        # be read at the wrong times
+        raise ScenarioError(
+            path,
+            "outputs.record_rate_hz",
+            f"{record:g} Hz is above control_rate_hz = {spec.control_rate_hz:g} Hz; a recorded sample is a "
+            "control instant, so it cannot be recorded faster than the controller runs.",
+            f"set outputs.record_rate_hz <= {spec.control_rate_hz:g} (or raise control_rate_hz).",
+        )
+    if 1.0 / record > scen.duration * (1.0 + 1e-12):
+        raise ScenarioError(
+            path,
+            "outputs.record_rate_hz",
+            f"the record period 1 / {record:g} Hz = {1.0 / record:.4g} s is longer than the run "
+            f"({scen.duration:g} s): the time series and the recording would hold its two ends only.",
+            f"set outputs.record_rate_hz >= {1.0 / scen.duration:.4g}.",
+        )
     check_period = getattr(spec.plant, "control_period_problem", None)
     problem = check_period(scen.dt) if check_period is not None else None
     if problem is not None:
@@ -350,6 +378,16 @@ def check_semantics(scen: Scenario) -> None:
             "inverted and the controller is undefined.",
             "choose joint angles in (-pi, pi) with phi1 != phi2, e.g. 'nominal'.",
         )
+    # a plant may check what only it knows (MuJoCo: physics-step counts, compiling, settling)
+    plant_check = getattr(spec.plant, "validation_problem", None)
+    found = (
+        plant_check(scen.dt, scen.duration, scen.gamma, np.asarray(spec.initial.g, float), phi)
+        if plant_check is not None
+        else None
+    )
+    if found is not None:
+        key, problem, fix = found
+        raise ScenarioError(path, "plant" + (f".{key}" if key else ""), problem + ".", fix)
 
 
 __all__ = [

@@ -20,6 +20,7 @@ import numpy as np
 
 from snakectl.analysis.metrics import heading_error, position_error, summary_metrics
 from snakectl.analysis.slip import physics_validation
+from snakectl.core.stop import StopReason
 from snakectl.io import figures
 from snakectl.io.errors import ScenarioError
 from snakectl.io.recording import write_empty_recording, write_recording
@@ -62,8 +63,19 @@ def build_plant(scen: Scenario):
     try:
         plant.reset(np.asarray(scen.spec.initial.g, float), scen.initial_phi())
     except PlantError as exc:
+        if exc.reason == StopReason.SINGULAR_SHAPE:
+            raise ScenarioError(
+                str(scen.path),
+                "initial",
+                str(exc) + ".",
+                "choose a non-singular initial shape on flat ground.",
+            ) from None
+        # anything else at reset is the physics failing at rest (MuJoCo settling): the plant's doing
         raise ScenarioError(
-            str(scen.path), "initial", str(exc) + ".", "choose a non-singular initial shape on flat ground."
+            str(scen.path),
+            "plant",
+            f"the plant failed before t = 0 ({exc}).",
+            "keep the masses, friction, wheel radius, contact settings and timestep near their defaults.",
         ) from None
     return plant
 

@@ -15,7 +15,7 @@ import snakectl.control
 import snakectl.plants
 import snakectl.reference  # noqa: F401  (registers the built-in generators)
 from snakectl.core import registry
-from snakectl.core.spec import PositiveFloat, Spec, Vec2, Vec3
+from snakectl.core.spec import MAX_TIME_S, Pose, Rate, Spec, Vec2, bounded
 from snakectl.reference.spec import ReferenceSpecBase
 from snakectl.sim.run import CONTROL_MODES
 from snakectl.sim.stop import StopSpec
@@ -29,8 +29,10 @@ UNION_PATHS = {("plant",): "plant", ("controller",): "controller", ("reference",
 class InitialSpec(Spec):
     """Initial state of the snake and of the controller."""
 
-    g: Vec3 = [0.0, 0.0, 0.0]
-    """Pose of R_c at t = 0: x m, y m, theta rad."""
+    g: Pose = [0.0, 0.0, 0.0]
+    """Pose of R_c at t = 0: x m, y m, theta rad, each within +-1e6 (1000 km: beyond it float64 no longer
+    resolves the controller's errors).
+    """
     phi: Vec2 | Literal["nominal"] = "nominal"
     """Joint angles at t = 0, ``[phi1, phi2]`` rad, or ``nominal`` for (2 gamma*, -2 gamma*); refused if
     within ``stop.singular_margin`` of a singular shape (phi_i = +-pi or phi1 = phi2).
@@ -53,8 +55,11 @@ class InitialSpec(Spec):
 class OutputSpec(Spec):
     """What a run writes besides ``summary.json``."""
 
-    record_rate_hz: Annotated[float, Field(gt=0.0)] = 100.0
-    """Rate of ``timeseries.npz`` and of the recording, Hz (metrics always use every control sample)."""
+    record_rate_hz: Rate = 100.0
+    """Rate of ``timeseries.npz`` and of the recording, Hz: at most ``control_rate_hz`` (a sample is a control
+    instant; a higher rate is refused, not clamped) and at least 1 / duration (two samples a run); metrics
+    always use every control sample.
+    """
     figures: bool = True
     """Write the PNG figures."""
 
@@ -91,11 +96,13 @@ class _ScenarioFields(Spec):
     """Name of the scenario (used for the default run folder ``runs/NAME``)."""
     description: str = ""
     """Free text."""
-    duration: PositiveFloat
-    """Simulated time, s (> 0); with ``time_scale`` s the run lasts duration x s."""
-    control_rate_hz: Annotated[float, Field(gt=0.0, le=100000.0)] = 1000.0
+    duration: bounded(0.0, MAX_TIME_S / 10)
+    """Simulated time, s (0 < duration <= 1e6, 11.6 days); with ``time_scale`` s the run lasts duration x
+    s.
+    """
+    control_rate_hz: Rate = 1000.0
     """Controller rate, Hz: the hold period in ``zoh`` mode, the RK4 step in ``continuous`` mode (0 < rate <=
-    1e5; duration x rate <= 5e7).
+    1e5; duration x rate <= 5e7; the period 1 / rate no longer than the run).
     """
     control_mode: Literal["zoh", "continuous"] = "zoh"
     """``zoh``: digital controller, joint-rate command held over each period; ``continuous``: the

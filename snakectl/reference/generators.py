@@ -6,24 +6,30 @@ from __future__ import annotations
 from typing import Literal
 
 from snakectl.core.registry import register
-from snakectl.core.spec import NonNegativeFloat, PositiveFloat, Spec
+from snakectl.core.spec import MAX_POSITION_M, MAX_SPEED, MAX_TIME_S, Spec, bounded
+
+_Speed = bounded(0.0, MAX_SPEED)
+_Seconds = bounded(0.0, MAX_TIME_S / 10)
+_Pause = bounded(0.0, MAX_TIME_S / 10, lo_open=False)
 
 
 class MotionSpec(Spec):
     """The settings every built-in motion shares (each uses those it needs)."""
 
-    speed: PositiveFloat = 0.4
-    """Longitudinal speed, m/s (lateral speed for ``lateral_shift``; unused by ``turn_in_place``)."""
-    radius: PositiveFloat = 4.0
-    """Radius of ``circle`` and ``figure_eight``, m (a full loop takes 2 pi radius / speed)."""
-    rate: PositiveFloat = 0.4
-    """Turn rate of ``turn_in_place``, rad/s."""
-    duration: PositiveFloat = 40.0
-    """Time at full speed, s (``figure_eight``: per loop, one each way)."""
-    ramp: NonNegativeFloat = 5.0
-    """Linear ramp up and down, s (0: steps, i.e. torque impulses on a physical plant)."""
-    rest: NonNegativeFloat = 5.0
-    """Rest before and after, s."""
+    speed: _Speed = 0.4
+    """Longitudinal speed, m/s, at most 100 (lateral speed for ``lateral_shift``; unused by
+    ``turn_in_place``).
+    """
+    radius: bounded(0.0, MAX_POSITION_M) = 4.0
+    """Radius of ``circle`` and ``figure_eight``, m, at most 1e6 (a full loop takes 2 pi radius / speed)."""
+    rate: _Speed = 0.4
+    """Turn rate of ``turn_in_place``, rad/s, at most 100."""
+    duration: _Seconds = 40.0
+    """Time at full speed, s, at most 1e6 (``figure_eight``: per loop, one each way)."""
+    ramp: _Pause = 5.0
+    """Linear ramp up and down, s, at most 1e6 (0: steps, i.e. torque impulses on a physical plant)."""
+    rest: _Pause = 5.0
+    """Rest before and after, s, at most 1e6."""
 
     def legs(self) -> list[tuple[float, float, float]]:
         """The body velocities (m/s, m/s, rad/s) held one after the other at full speed."""

@@ -8,31 +8,35 @@ from typing import Annotated
 from pydantic import Field
 
 from snakectl.core import registry
-from snakectl.core.spec import PositiveFloat, Spec, Vec3
+from snakectl.core.spec import MAX_TIME_S, Acceleration3, Pose, Spec, Velocity3, bounded
 from snakectl.reference.table import Reference, Segment
 
 
 class RowSpec(Spec):
     """One row of the reference table: v_r(t) = v + dv_dt (t - t0) on [t0, t1)."""
 
-    t0: Annotated[float, Field(ge=0.0)]
-    """Row start, s (the previous row's ``t1``; the first row starts at 0)."""
-    t1: Annotated[float, Field(gt=0.0)]
-    """Row end, s (> ``t0``); the row holds on [t0, t1)."""
-    v: Vec3
-    """v_r at t0, ``[m/s, m/s, rad/s]``."""
-    dv_dt: Vec3 = [0.0, 0.0, 0.0]
-    """Slope of v_r over the row, ``[m/s^2, m/s^2, rad/s^2]``: v_r(t) = v + dv_dt (t - t0)."""
+    t0: bounded(0.0, MAX_TIME_S, lo_open=False)
+    """Row start, s (the previous row's ``t1``; the first row starts at 0; at most 1e7)."""
+    t1: bounded(0.0, MAX_TIME_S)
+    """Row end, s (> ``t0``, at most 1e7); the row holds on [t0, t1)."""
+    v: Velocity3
+    """v_r at t0, ``[m/s, m/s, rad/s]``, each within +-100 (the snake's servos reach 40 rad/s)."""
+    dv_dt: Acceleration3 = [0.0, 0.0, 0.0]
+    """Slope of v_r over the row, ``[m/s^2, m/s^2, rad/s^2]``, each within +-1000: v_r(t) = v + dv_dt (t -
+    t0).
+    """
 
 
 class ReferenceSpecBase(Spec):
     """The reference motion: a table of rows, or a named generator (the scenario schema adds the
     ``generator`` field, a union of the registered generators)."""
 
-    beta: PositiveFloat = 0.01
-    """Regularisation of theta_r_dot / v_r1 in (36), (m/s)^2."""
-    g0: Vec3 = [0.0, 0.0, 0.0]
-    """g_r(0): x m, y m, theta rad."""
+    beta: bounded(0.0, 1e4) = 0.01
+    """Regularisation of theta_r_dot / v_r1 in (36), (m/s)^2 (0 < beta <= 1e4, the square of the largest
+    speed).
+    """
+    g0: Pose = [0.0, 0.0, 0.0]
+    """g_r(0): x m, y m, theta rad, each within +-1e6."""
     table: Annotated[list[RowSpec], Field(min_length=1)] | None = None
     """Rows ``{t0, t1, v, dv_dt}``, contiguous from t = 0 and covering ``duration``; one of ``table`` and
     ``generator``.

@@ -8,7 +8,13 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from snakectl.core.spec import PositiveFloat, Spec
+from snakectl.core.spec import Spec, bounded
+
+#: Shaping parameters are dimensionless and of order 1 (the paper's); 100 is far beyond any
+#: transverse function whose values the joints, confined to (-pi, pi), could follow.
+_Shape = bounded(0.0, 100.0)
+#: Gains, 1/s: at 1e4 a 1e5 Hz loop still takes ten steps per time constant.
+_Gain = bounded(0.0, 1e4)
 
 #: The law's variants: ``section5`` as in the paper's simulation, ``full`` pre-compensated.
 VARIANTS = ("section5", "full")
@@ -17,17 +23,19 @@ VARIANTS = ("section5", "full")
 class TFSpec(Spec):
     """Transverse-function shaping of Section V (dimensionless)."""
 
-    eps: PositiveFloat = 1.0
-    """Overall size epsilon of the transverse function (its image shrinks to 0 with eps)."""
-    eps31: PositiveFloat = 0.4
+    eps: _Shape = 1.0
+    """Overall size epsilon of the transverse function (its image shrinks to 0 with eps); every shaping
+    parameter is in (0, 100].
+    """
+    eps31: _Shape = 0.4
     """Amplitude of tau along Z1."""
-    eps32: PositiveFloat = 0.8
+    eps32: _Shape = 0.8
     """Amplitude of tau along Z2."""
-    eps54: PositiveFloat = 0.4
+    eps54: _Shape = 0.4
     """Amplitude of nu."""
-    d2: PositiveFloat = 2.0
+    d2: _Shape = 2.0
     """Anisotropy of nu (d2 = d3 = 1 gives (33))."""
-    d3: PositiveFloat = 1.0
+    d3: _Shape = 1.0
     """Anisotropy of nu."""
 
     def packed(self) -> np.ndarray:
@@ -44,10 +52,10 @@ class TFControllerSpec(Spec):
     """gamma*, the angle of R_c with respect to the mid-segment, rad, in (0, pi/2); it also places R_c on the
     MuJoCo model.
     """
-    k_g: PositiveFloat = 1.0
-    """Gain on z_g, 1/s."""
-    k_eta: PositiveFloat = 3.0
-    """Gain on z_eta, 1/s."""
+    k_g: _Gain = 1.0
+    """Gain on z_g, 1/s (0 < k_g <= 1e4)."""
+    k_eta: _Gain = 3.0
+    """Gain on z_eta, 1/s (0 < k_eta <= 1e4)."""
     variant: Literal["section5", "full"] = "section5"
     """``section5``: eta_r_dot not pre-compensated (the paper's run); ``full``: P_eta and P_g complete."""
     tf: TFSpec = TFSpec()

@@ -113,6 +113,11 @@ class MujocoPlant:
         )
 
     @property
+    def log_stride(self) -> int:
+        """Physics steps per row of the slip log."""
+        return self._log_stride
+
+    @property
     def weight_n(self) -> float:
         """The snake's weight, N."""
         return float(np.sum(self.model.body_mass)) * float(np.linalg.norm(self.model.opt.gravity))
