@@ -38,6 +38,8 @@ EXIT_BAD_INPUT = 2
 
 
 def _parse_sets(items: list[str]) -> dict:
+    from snakectl.io.loading import CommandLineValue
+
     out = {}
     for item in items:
         key, sep, raw = item.partition("=")
@@ -48,10 +50,8 @@ def _parse_sets(items: list[str]) -> dict:
                 "an override must be written key=value.",
                 "write e.g. --set control_rate_hz=1000.",
             )
-        try:
-            out[key] = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            out[key] = raw
+        # parsed by the loader once the key's type is known: name=123 stays the text "123"
+        out[key] = CommandLineValue(raw, item)
     return out
 
 
@@ -83,12 +83,24 @@ class _Progress:
             sys.stderr.write("\r" + " " * (len(self.label) + 40) + "\r")
 
 
+def _mapping(text: str):
+    """A --set value read as a YAML mapping, or None."""
+    from snakectl.io.loading import parse_yaml
+
+    try:
+        value = parse_yaml(text)
+    except yaml.YAMLError:
+        return None
+    return value if isinstance(value, dict) else None
+
+
 def _overrides(args) -> dict:
     # --plant replaces the file's plant mapping first; --set plant.x=... then applies to it
     overrides = {"plant": {"type": args.plant}} if getattr(args, "plant", None) else {}
     for key, value in _parse_sets(args.set or []).items():
-        if key == "plant" and "plant" in overrides and isinstance(value, dict):
-            overrides["plant"] = {**value, "type": args.plant}
+        mapping = _mapping(value) if key == "plant" and "plant" in overrides else None
+        if isinstance(mapping, dict):
+            overrides["plant"] = {**mapping, "type": args.plant}
         else:
             overrides[key] = value
     return overrides

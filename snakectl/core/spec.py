@@ -13,13 +13,16 @@ from typing import Annotated
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 
-def _scalar_types(ann) -> set:
-    """The plain types an annotation admits (through Annotated, unions and Optional)."""
+def scalar_types(ann) -> set:
+    """The plain types an annotation admits (through Annotated, unions, Optional and the items
+    of lists; a Literal's values as their types)."""
     if isinstance(ann, type):
         return {ann}
+    if typing.get_origin(ann) is typing.Literal:
+        return {type(v) for v in typing.get_args(ann)}
     out = set()
     for a in typing.get_args(ann):
-        out |= _scalar_types(a)
+        out |= scalar_types(a)
     return out
 
 
@@ -35,7 +38,7 @@ class Spec(BaseModel):
     @classmethod
     def _no_bool_for_a_number(cls, value, info: ValidationInfo):
         if isinstance(value, bool):
-            admits = _scalar_types(cls.model_fields[info.field_name].annotation)
+            admits = scalar_types(cls.model_fields[info.field_name].annotation)
             if bool not in admits and admits & {int, float}:
                 raise ValueError("must be a number, not a boolean")
         return value
@@ -111,4 +114,5 @@ __all__ = [
     "Vec3",
     "Velocity3",
     "bounded",
+    "scalar_types",
 ]

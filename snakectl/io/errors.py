@@ -20,19 +20,24 @@ class ScenarioError(Exception):
         What is wrong.
     fix : str
         What to do about it.
+    origin : str, optional
+        Where the value came from when not from the file (``from the command line: --set
+        duration=true``), or what changed the file (``with --set duration=100 applied``).
     """
 
-    def __init__(self, path: str, key: str | None, problem: str, fix: str):
+    def __init__(self, path: str, key: str | None, problem: str, fix: str, origin: str | None = None):
         self.path = str(path)
         self.key = key
         self.problem = problem
         self.fix = fix
+        self.origin = origin
         super().__init__(self.message)
 
     @property
     def message(self) -> str:
-        """The one paragraph the user reads: file, key, problem, fix."""
+        """The one paragraph the user reads: file, key, where the value came from, problem, fix."""
         where = f"{self.path}" + (f", key '{self.key}'" if self.key else "")
+        where += f" ({self.origin})" if self.origin else ""
         return f"error in {where}: {self.problem} Fix: {self.fix}"
 
 

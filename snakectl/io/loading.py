@@ -4,15 +4,18 @@ the fix."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
 import yaml
 from pydantic import ValidationError
 
+from snakectl.core import registry
+from snakectl.core.spec import scalar_types
 from snakectl.io.errors import ScenarioError, format_validation
 from snakectl.io.scenario import RESERVED_COLUMNS, Scenario
-from snakectl.io.schema import scenario_model
+from snakectl.io.schema import DEFAULT_TYPES, UNION_PATHS, models_in, scenario_model
 from snakectl.kinematics.snake import det_A_phi, near_singular
 
 #: Most control instants a run may have (duration x control rate).
@@ -61,6 +64,15 @@ class StrictLoader(yaml.SafeLoader):
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
+
+
+# YAML 1.2 floats: PyYAML (YAML 1.1) reads 1e3 or 1e308 without a dot as text, which a text
+# field would then keep and an ``equals:`` bound would compare as a string
+StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
 
 
 def _dotted(path: tuple) -> str:
@@ -138,6 +150,66 @@ def parse_yaml(text: str):
         loader.dispose()
 
 
+class CommandLineValue(str):
+    """The text of a ``--set key=value`` override, parsed only once the key's type is known
+    (:func:`typed_override`); ``item`` is the whole ``key=value`` as typed."""
+
+    item: str
+
+    def __new__(cls, text: str, item: str):
+        obj = super().__new__(cls, text)
+        obj.item = item
+        return obj
+
+
+def field_annotation(dotted: str, data: dict):
+    """The annotation of the scenario field at a dotted key, with each component key read as the
+    type ``data`` gives it (or its default); None for a key the schema does not have."""
+    model = scenario_model()
+    parts = dotted.split(".")
+    for i, part in enumerate(parts):
+        field = model.model_fields.get(part) if model is not None else None
+        if field is None:
+            return None
+        if i == len(parts) - 1:
+            return field.annotation
+        kind = UNION_PATHS.get(tuple(parts[: i + 1]))
+        subs = models_in(field.annotation)
+        if kind is None:
+            model = subs[0] if len(subs) == 1 else None
+            continue
+        node = data
+        for p in parts[: i + 1]:
+            node = node.get(p) if isinstance(node, dict) else None
+        typ = node.get("type", DEFAULT_TYPES[kind]) if isinstance(node, dict) else DEFAULT_TYPES[kind]
+        model = registry.get(kind, typ).spec if typ in registry.types(kind) else None
+    return None
+
+
+def typed_override(dotted: str, value: CommandLineValue, data: dict, path: str = "--set"):
+    """The value of a ``--set`` override for its key's type: the raw text for a text field
+    (``name=123`` is the name "123"), YAML flow syntax otherwise (numbers, booleans, lists,
+    mappings; a boolean for a number is then refused by the schema)."""
+    ann = field_annotation(dotted, data)
+    if ann is not None and scalar_types(ann) and scalar_types(ann) <= {str, type(None)}:
+        return str(value)
+    try:
+        return parse_yaml(str(value))
+    except yaml.YAMLError as exc:
+        prob = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ScenarioError(
+            path,
+            dotted,
+            f"the value {str(value)!r} does not parse ({prob}).",
+            "write a number, true or false, or a YAML flow list or mapping, e.g. --set initial.g=[0, 0, 0].",
+            origin=f"from the command line: --set {value.item}",
+        ) from None
+
+
+def _from_override(key: str | None, dotted: str) -> bool:
+    return key is not None and (key == dotted or key.startswith((dotted + ".", dotted + "[")))
+
+
 def load_scenario(path, overrides: dict | None = None) -> Scenario:
     """Read, validate and check a scenario file.
 
@@ -146,7 +218,9 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
     path : str or Path
         The YAML file.
     overrides : dict, optional
-        Dotted keys to values, applied on top of the file (``{"control_rate_hz": 1000}``).
+        Dotted keys to values, applied on top of the file in order (``{"control_rate_hz": 1000}``);
+        a :class:`CommandLineValue` is parsed for its key's type first, and an error it causes
+        says that it came from the command line.
 
     Returns
     -------
@@ -210,14 +284,30 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
             f"the top level is a {type(data).__name__}, not a mapping.",
             "write the scenario as 'key: value' lines.",
         )
+    cli = {}
     for dotted, value in (overrides or {}).items():
+        if isinstance(value, CommandLineValue):
+            cli[dotted] = value.item
+            value = typed_override(dotted, value, data, str(p))
         _set_dotted(data, dotted, value, str(p))
     try:
-        spec = scenario_model().model_validate(data)
-    except ValidationError as exc:
-        raise format_validation(str(p), exc, data) from None
-    scen = Scenario(p, spec, text)
-    check_semantics(scen)
+        try:
+            spec = scenario_model().model_validate(data)
+        except ValidationError as exc:
+            raise format_validation(str(p), exc, data) from None
+        scen = Scenario(p, spec, text)
+        check_semantics(scen)
+    except ScenarioError as exc:
+        if not cli or exc.origin:
+            raise
+        # the user must learn which of the file and the command line to correct
+        blamed = [item for dotted, item in cli.items() if _from_override(exc.key, dotted)]
+        origin = (
+            f"from the command line: --set {blamed[-1]}"
+            if blamed
+            else "with " + ", ".join(f"--set {item}" for item in cli.values()) + " applied"
+        )
+        raise ScenarioError(exc.path, exc.key, exc.problem, exc.fix, origin=origin) from None
     return scen
 
 
@@ -395,8 +485,11 @@ __all__ = [
     "MAX_FILE_BYTES",
     "MAX_NODES",
     "MAX_STEPS",
+    "CommandLineValue",
     "StrictLoader",
     "check_semantics",
+    "field_annotation",
     "load_scenario",
     "parse_yaml",
+    "typed_override",
 ]
