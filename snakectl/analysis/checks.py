@@ -28,6 +28,169 @@ class Violation:
     message: str
 
 
+#: Summary keys a bound may name outside ``metrics``, by block (None: the top level).
+SUMMARY_PATHS = {
+    None: (
+        "scenario",
+        "plant",
+        "controller",
+        "controller_variant",
+        "control_rate_hz",
+        "control_mode",
+        "seed",
+        "duration_s",
+        "duration_requested_s",
+        "time_scale",
+        "completed",
+        "stop_reason",
+        "stop_message",
+    ),
+    "transversality_along_run": ("sample_rate_hz", "sigma_min_H_min", "tf_gap_min"),
+    "timing": (
+        "wall_s",
+        "compile_or_load_s",
+        "controller_us_median",
+        "controller_us_p99",
+        "steps",
+        "machine",
+    ),
+}
+#: Summary blocks whose keys depend on the controller (``initial``: alpha0, z_norm0, ...): any
+#: sub-key is accepted here and looked up by the run.
+OPEN_BLOCKS = ("initial",)
+#: The ``metrics`` of every run, and those only a controller with an error z gives.
+METRICS = (
+    "position_error_max_m",
+    "position_error_final_m",
+    "heading_error_max_rad",
+    "phi_abs_max_rad",
+    "phi_gap_min_rad",
+    "phi_dot_abs_max_rad_s",
+)
+Z_METRICS = ("z_norm_max", "z_norm_final")
+#: The metrics of a window (``window:``), those that need z, and those of a breakpoint (all need z).
+WINDOW_METRICS = ("t0", "t1", "position_error_max_m")
+Z_WINDOW_METRICS = ("z_norm_max", "z_norm_final", "z_decay_rate")
+BREAKPOINT_METRICS = ("t", "z_before", "z_after", "jump", "typical_step", "jump_ratio")
+#: The keys of ``metrics.slip`` (plants with a slip log); their sub-keys are checked by the run.
+SLIP_KEYS = (
+    "samples",
+    "speed_rms_m_s",
+    "wheels",
+    "axles",
+    "worst_wheel_lateral_rms_pct",
+    "worst_wheel_rolling_rms_pct",
+    "lateral_rms_pct_all_wheels",
+    "liftoff_fraction_max",
+    "friction_use_max",
+    "body_velocity_error_rms",
+    "replay_drift",
+    "actuators",
+)
+
+
+def expect_problem(e, *, has_z: bool, has_slip: bool, n_windows: int) -> tuple[str, str, str] | None:
+    """Why a bound cannot be checked against the runs of its scenario, or None.
+
+    Parameters
+    ----------
+    e : ExpectSpec
+    has_z : bool
+        The controller has an error z (the z metrics, windows' z metrics and breakpoints exist).
+    has_slip : bool
+        The plant keeps a slip log (``metrics.slip`` exists).
+    n_windows : int
+        Rows of the reference table the run reaches (windows; breakpoints are one fewer).
+
+    Returns
+    -------
+    tuple (sub-key, problem, fix) or None
+        ``sub-key`` inside the entry (``metric``, ``window``, ...), or "" for the entry as a whole.
+    """
+    if e.min is None and e.max is None and e.equals is None:
+        return (
+            "",
+            "the bound gives none of min, max and equals, so it can never fail.",
+            "add min, max or equals.",
+        )
+    if e.min is not None and e.max is not None and e.min > e.max:
+        return (
+            "min",
+            f"min = {e.min} is above max = {e.max}: no value can meet it.",
+            "swap or correct the bounds.",
+        )
+    if e.window is not None and e.breakpoint is not None:
+        return "", "the bound names both a window and a breakpoint.", "keep one of 'window' and 'breakpoint'."
+    if e.window is not None:
+        names = WINDOW_METRICS + (Z_WINDOW_METRICS if has_z else ())
+        if e.metric not in names:
+            return (
+                "metric",
+                f"'{e.metric}' is not a metric of a window of this run.",
+                f"use one of {', '.join(names)}.",
+            )
+        if e.window >= n_windows:
+            return (
+                "window",
+                f"window {e.window} does not exist: the run reaches {n_windows} row(s) of the reference "
+                "table.",
+                f"give an index from 0 to {n_windows - 1}.",
+            )
+        return None
+    if e.breakpoint is not None:
+        if not has_z:
+            return (
+                "breakpoint",
+                "breakpoints measure the change of z, and this controller has no z.",
+                "remove it.",
+            )
+        if e.metric not in BREAKPOINT_METRICS:
+            return (
+                "metric",
+                f"'{e.metric}' is not a metric of a breakpoint.",
+                f"use one of {', '.join(BREAKPOINT_METRICS)}.",
+            )
+        if e.breakpoint >= n_windows - 1:
+            return (
+                "breakpoint",
+                f"breakpoint {e.breakpoint} does not exist: the run crosses {n_windows - 1} row "
+                "boundary(ies).",
+                f"give an index from 0 to {n_windows - 2}."
+                if n_windows > 1
+                else "remove it (the table has one row).",
+            )
+        return None
+    parts = e.metric.split(".")
+    if parts[0] in SUMMARY_PATHS and len(parts) == 2 and parts[1] in SUMMARY_PATHS[parts[0]]:
+        return None
+    if len(parts) == 1 and parts[0] in SUMMARY_PATHS[None]:
+        return None
+    if parts[0] in OPEN_BLOCKS and len(parts) > 1:
+        return None
+    inner = parts[1:] if parts[0] == "metrics" else parts
+    known = METRICS + (Z_METRICS if has_z else ()) + (("slip",) if has_slip else ())
+    head = inner[0] if inner else ""
+    fix = (
+        f"name a summary key ({', '.join(SUMMARY_PATHS[None][-3:])}, ...) or a metric ({', '.join(known)}); "
+        "windows and breakpoints through 'window:' or 'breakpoint:'."
+    )
+    if head in Z_METRICS and not has_z:
+        return "metric", f"'{e.metric}' needs an error z, and this controller has none.", fix
+    if head == "slip" and not has_slip:
+        return "metric", f"'{e.metric}' needs a slip log, and this plant keeps none.", fix
+    if head not in known:
+        return "metric", f"'{e.metric}' is not in the summary of a run of this scenario.", fix
+    if head == "slip" and (len(inner) < 2 or inner[1] not in SLIP_KEYS):
+        return (
+            "metric",
+            f"'{e.metric}' is not in metrics.slip.",
+            f"use slip.<key> with a key of {', '.join(SLIP_KEYS)}.",
+        )
+    if head != "slip" and len(inner) > 1:
+        return "metric", f"'{e.metric}': {head} is a number, it has no sub-keys.", fix
+    return None
+
+
 def _lookup(summary: dict, path: str):
     node = summary if path.split(".")[0] in summary else summary.get("metrics", {})
     for part in path.split("."):
@@ -74,4 +237,16 @@ def check_expectations(summary: dict, expect) -> list[Violation]:
     return out
 
 
-__all__ = ["Violation", "check_expectations"]
+__all__ = [
+    "BREAKPOINT_METRICS",
+    "METRICS",
+    "OPEN_BLOCKS",
+    "SLIP_KEYS",
+    "SUMMARY_PATHS",
+    "WINDOW_METRICS",
+    "Z_METRICS",
+    "Z_WINDOW_METRICS",
+    "Violation",
+    "check_expectations",
+    "expect_problem",
+]

@@ -11,6 +11,7 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
+from snakectl.analysis.checks import expect_problem
 from snakectl.core import registry
 from snakectl.core.spec import scalar_types
 from snakectl.io.errors import ScenarioError, format_validation
@@ -408,6 +409,15 @@ def check_semantics(scen: Scenario) -> None:
             f"numbers) and must not reuse the names of the run's own columns ({', '.join(clash) or '-'}).",
             "build them with Signals.of_controller([...]) and rename the clashing diagnostics.",
         )
+    has_z = "z" in names
+    # the run adds metrics.slip when its plant keeps a slip log; the factory is its class
+    has_slip = hasattr(registry.get("plant", spec.plant.type).factory, "slip_log")
+    n_windows = sum(1 for t0, _ in scen.rows if t0 < scen.duration)
+    for i, entry in enumerate(spec.expect):
+        found = expect_problem(entry, has_z=has_z, has_slip=has_slip, n_windows=n_windows)
+        if found is not None:
+            sub, problem, fix = found
+            raise ScenarioError(path, f"expect[{i}]" + (f".{sub}" if sub else ""), problem, fix)
     if spec.control_mode == "continuous":
         plant_ok = getattr(type(spec.plant), "supports_continuous", False)
         ctrl_ok = plant_ok and controller.continuous() is not None
