@@ -206,19 +206,103 @@ def _cmd_validate(args) -> int:
     return status
 
 
+#: Most samples of alpha per eta_r (n_theta x n_rot): two float64 grids of 80 MB each.
+MAX_TF_GRID = 10_000_000
+#: Most evaluations of H a tf-check may make (samples x distinct eta_r): about 4 us each on
+#: the README's machine, so 1e8 is about 7 minutes.
+MAX_TF_EVALUATIONS = 100_000_000
+#: Most instants at which the reference is sampled for its shapes (duration / step).
+MAX_TF_TIMES = 1_000_000
+
+
+def _check_tf_args(args) -> None:
+    """Refuse tf-check arguments that cannot give a certificate, before anything is sampled."""
+    import math
+    import os
+
+    for flag, value in (("--n-theta", args.n_theta), ("--n-rot", args.n_rot)):
+        if value < 1:
+            raise ScenarioError(
+                flag, None, f"must be a positive integer (got {value}).", f"give e.g. {flag} 32."
+            )
+    if args.n_theta * args.n_rot > MAX_TF_GRID:
+        raise ScenarioError(
+            "--n-theta x --n-rot",
+            None,
+            f"{args.n_theta} x {args.n_rot} = {args.n_theta * args.n_rot:.3g} samples of alpha per eta_r is "
+            f"more than {MAX_TF_GRID:.0e} (two float64 grids, {16 * MAX_TF_GRID / 1e6:.0f} MB).",
+            "lower --n-theta or --n-rot (the defaults 32 x 1024 resolve the paper's margins).",
+        )
+    if not (math.isfinite(args.step) and args.step > 0.0):
+        raise ScenarioError(
+            "--step", None, f"must be a finite time > 0 s (got {args.step}).", "give e.g. --step 0.25."
+        )
+    if not (math.isfinite(args.threshold) and args.threshold >= 0.0):
+        raise ScenarioError(
+            "--threshold",
+            None,
+            f"must be a finite margin >= 0 (got {args.threshold}).",
+            "give e.g. --threshold 1e-3.",
+        )
+    if args.json:
+        target = Path(args.json)
+        parent = target.parent
+        problem = None
+        if target.is_dir():
+            problem = "is a folder"
+        elif not parent.is_dir():
+            problem = f"is in {parent}, which is not an existing folder"
+        elif not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
+            problem = "cannot be written"
+        if problem:
+            raise ScenarioError(
+                "--json",
+                None,
+                f"the certificate file {target} {problem}, and would fail only after the whole sample.",
+                "give --json the path of a new or writable file in an existing folder.",
+            )
+
+
 def _cmd_tf_check(args) -> int:
     from snakectl.control.tf.certificate import certify
     from snakectl.io.loading import load_scenario
     from snakectl.reference.table import visited_shapes
 
-    status = EXIT_OK
+    _check_tf_args(args)
+    # every file is read and every sample sized before anything is sampled
+    plans = []
     for path in args.scenarios:
         scen = load_scenario(path, _parse_sets(args.set or []))
         cfg = scen.controller_spec()
         if not hasattr(cfg, "tf"):
+            plans.append((scen, cfg, None, None))
+            continue
+        n_times = scen.duration / (args.step * scen.time_scale)
+        if n_times > MAX_TF_TIMES:
+            raise ScenarioError(
+                str(path),
+                None,
+                f"--step {args.step:g} s samples the {scen.spec.duration:g} s reference at "
+                f"{n_times:.3g} instants, more than {MAX_TF_TIMES:.0e}.",
+                f"raise --step to at least {scen.spec.duration / MAX_TF_TIMES:.3g} s.",
+            )
+        times, shapes = visited_shapes(scen.reference(), scen.duration, step=args.step * scen.time_scale)
+        n_eval = args.n_theta * args.n_rot * len(shapes)
+        if n_eval > MAX_TF_EVALUATIONS:
+            raise ScenarioError(
+                str(path),
+                None,
+                f"the certificate would evaluate H {args.n_theta} x {args.n_rot} x {len(shapes)} (distinct "
+                f"eta_r) = {n_eval:.3g} times, more than {MAX_TF_EVALUATIONS:.0e} (about 4 us each: "
+                f"{n_eval * 4e-6 / 60:.0f} min).",
+                "lower --n-theta or --n-rot, or raise --step (fewer distinct eta_r).",
+            )
+        plans.append((scen, cfg, times, shapes))
+    status = EXIT_OK
+    for scen, cfg, times, shapes in plans:
+        if shapes is None:
             print(f"{scen.spec.name}: the {cfg.type} controller has no transverse function to certify")
             continue
-        times, shapes = visited_shapes(scen.reference(), scen.duration, step=args.step * scen.time_scale)
         cert = certify(
             cfg.tf, cfg.gamma, shapes, n_theta=args.n_theta, n_rot=args.n_rot, threshold=args.threshold
         )
