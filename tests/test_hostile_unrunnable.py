@@ -76,6 +76,17 @@ CASES = [
         "does not compile",
     ),
     (
+        # compiles, but a 5 ms step on 1 cm links makes MuJoCo blow up at rest: the plant's fault
+        "mujoco_does_not_settle",
+        set_key(
+            set_key(set_key(mujoco_base(), "plant.timestep", 0.005), "plant.link_length", 0.01),
+            "control_rate_hz",
+            200.0,
+        ),
+        "plant",
+        "does not settle",
+    ),
+    (
         "mujoco_link_too_short_to_compile",
         set_key(mujoco_base(), "plant.link_length", 1e-9),
         "plant.link_length",
@@ -89,9 +100,12 @@ def test_validate_refuses(data: dict, key: str, words: str, tmp_path: Path):
     scen = write(tmp_path, data)
     proc = cli(tmp_path, "validate", str(scen))
     assert_refused(proc, None, str(scen), f"key '{key}'", words)
+    assert "key 'initial" not in proc.stderr, proc.stderr
 
 
-@pytest.mark.parametrize("case_id", ["period_longer_than_run", "mujoco_wheel_too_light_to_compile"])
+@pytest.mark.parametrize(
+    "case_id", ["period_longer_than_run", "mujoco_wheel_too_light_to_compile", "mujoco_does_not_settle"]
+)
 def test_run_refuses_before_writing(case_id: str, tmp_path: Path):
     _, data, key, words = next(c for c in CASES if c[0] == case_id)
     scen = write(tmp_path, data)
