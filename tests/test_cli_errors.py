@@ -42,6 +42,8 @@ def base_scenario() -> dict:
         {"t0": 0.25, "t1": 0.5, "v": [0.6, 0.0, 0.0], "dv_dt": [0.0, 0.0, 0.05]},
     ]
     data["outputs"]["figures"] = False
+    # the paper's bounds name windows and breakpoints of its nine-row table, which this one lacks
+    data["expect"] = []
     return data
 
 

@@ -100,7 +100,8 @@ def expect_problem(e, *, has_z: bool, has_slip: bool, n_windows: int) -> tuple[s
     has_slip : bool
         The plant keeps a slip log (``metrics.slip`` exists).
     n_windows : int
-        Rows of the reference table the run reaches (windows; breakpoints are one fewer).
+        Rows of the reference table (windows; breakpoints are one fewer). A run that ends
+        before a row has no window for it, which ``check`` reports as a violation.
 
     Returns
     -------
@@ -132,8 +133,7 @@ def expect_problem(e, *, has_z: bool, has_slip: bool, n_windows: int) -> tuple[s
         if e.window >= n_windows:
             return (
                 "window",
-                f"window {e.window} does not exist: the run reaches {n_windows} row(s) of the reference "
-                "table.",
+                f"window {e.window} does not exist: the reference table has {n_windows} row(s).",
                 f"give an index from 0 to {n_windows - 1}.",
             )
         return None
@@ -153,7 +153,7 @@ def expect_problem(e, *, has_z: bool, has_slip: bool, n_windows: int) -> tuple[s
         if e.breakpoint >= n_windows - 1:
             return (
                 "breakpoint",
-                f"breakpoint {e.breakpoint} does not exist: the run crosses {n_windows - 1} row "
+                f"breakpoint {e.breakpoint} does not exist: the reference table has {n_windows - 1} row "
                 "boundary(ies).",
                 f"give an index from 0 to {n_windows - 2}."
                 if n_windows > 1

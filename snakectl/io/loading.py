@@ -412,7 +412,9 @@ def check_semantics(scen: Scenario) -> None:
     has_z = "z" in names
     # the run adds metrics.slip when its plant keeps a slip log; the factory is its class
     has_slip = hasattr(registry.get("plant", spec.plant.type).factory, "slip_log")
-    n_windows = sum(1 for t0, _ in scen.rows if t0 < scen.duration)
+    # indices count the table's rows, not those a (possibly shortened) run reaches: a shorter
+    # --set duration keeps the file valid, and check reports the windows it did not reach
+    n_windows = len(scen.rows)
     for i, entry in enumerate(spec.expect):
         found = expect_problem(entry, has_z=has_z, has_slip=has_slip, n_windows=n_windows)
         if found is not None:
