@@ -114,6 +114,20 @@ def test_run_refuses_before_writing(case_id: str, tmp_path: Path):
     assert_refused(proc, out, str(scen), f"key '{key}'", words)
 
 
+def test_long_settling_failure_is_the_plants_and_writes_nothing(tmp_path: Path):
+    """A settling too long for validation to repeat (25000 steps) that fails at run time is
+    still bad input blamed on the plant, before any run folder exists."""
+    data = mujoco_base()
+    data.update(control_rate_hz=250.0)
+    data["plant"].update(timestep=0.004, link_length=0.01, settle_s=100.0)
+    scen = write(tmp_path, data)
+    assert cli(tmp_path, "validate", str(scen)).returncode == 0
+    out = tmp_path / "out"
+    proc = cli(tmp_path, "run", str(scen), "--out", str(out))
+    assert_refused(proc, out, str(scen), "key 'plant'", "before t = 0")
+    assert "key 'initial" not in proc.stderr
+
+
 def test_record_rate_at_the_control_rate_runs(tmp_path: Path):
     """Positive control: recording at the control rate itself records every control instant."""
     data = set_key(base(), "outputs.record_rate_hz", 2000.0)

@@ -191,7 +191,7 @@ def _interrupted_before_start(scen: Scenario, out: Path) -> RunOutcome:
     return RunOutcome(summary=summary, result=None, out_dir=out)
 
 
-def _prepare_folder(out: Path) -> None:
+def _check_folder(out: Path) -> None:
     if out.exists() and not out.is_dir():
         raise ScenarioError(
             str(out),
@@ -199,6 +199,10 @@ def _prepare_folder(out: Path) -> None:
             "the output path exists and is not a folder.",
             "give --out a folder path (it is created if missing).",
         )
+
+
+def _prepare_folder(out: Path) -> None:
+    _check_folder(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -229,17 +233,21 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None) -> RunOu
     RunOutcome
     """
     out = Path(out_dir)
-    _prepare_folder(out)
+    _check_folder(out)
     try:
         # a three-step dry run compiles (or loads from cache) every kernel, so that the run's
-        # wall time measures the simulation alone; Ctrl-C here stops the run honestly too
+        # wall time measures the simulation alone; Ctrl-C here stops the run honestly too. It
+        # comes before the folder is made: a plant that fails at rest (a long MuJoCo settling
+        # that validation does not repeat) is bad input and leaves no folder behind
         c0 = time.perf_counter()
         simulate_scenario(scen, n_steps=3)
         compile_s = time.perf_counter() - c0
+        _prepare_folder(out)
         if on_start is not None:
             on_start()
         result, init, plant, controller = simulate_scenario(scen, progress=progress)
     except KeyboardInterrupt:
+        _prepare_folder(out)
         return _interrupted_before_start(scen, out)
     rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows if a < scen.duration]
     metrics = summary_metrics(result, rows)

@@ -15,6 +15,7 @@ unwrapped to a continuous angle.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -150,8 +151,15 @@ class MujocoPlant:
         mujoco.mj_resetData(m, d)
         settle_pose(m, d, ix, np.asarray(g0, float), np.asarray(phi0, float), self.gamma)
         d.ctrl[:] = 0.0
-        for _ in range(round(self.spec.settle_s / self.timestep)):
-            mujoco.mj_step(m, d)
+        # a failure at rest is reported once, as the PlantError below, without MuJoCo's own log line
+        log = logging.getLogger("absl")
+        level = log.level
+        log.setLevel(logging.ERROR)
+        try:
+            for _ in range(round(self.spec.settle_s / self.timestep)):
+                mujoco.mj_step(m, d)
+        finally:
+            log.setLevel(level)
         self._check_warnings("settling")
         d.time = 0.0
         self.time = 0.0

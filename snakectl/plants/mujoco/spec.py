@@ -7,7 +7,6 @@ measurement (README, "MuJoCo contact physics").
 
 from __future__ import annotations
 
-import logging
 import math
 from typing import Annotated, ClassVar, Literal
 
@@ -171,10 +170,6 @@ class MujocoPlantSpec(Spec):
                 "set plant.slip_rate_hz (e.g. 100) or shorten the run.",
             )
         if self.settle_s / self.timestep <= MAX_VALIDATION_SETTLE_STEPS:
-            # MuJoCo also logs its warning (through absl) on stderr; the refusal says it in its place
-            log = logging.getLogger("absl")
-            level = log.level
-            log.setLevel(logging.ERROR)
             try:
                 plant.reset(g0, phi0)
             except PlantError as exc:
@@ -184,8 +179,6 @@ class MujocoPlantSpec(Spec):
                     "keep the masses, friction, wheel radius, contact settings and timestep near their "
                     "defaults (README, 'MuJoCo contact physics').",
                 )
-            finally:
-                log.setLevel(level)
         return None
 
     def control_period_problem(self, dt: float) -> str | None:
