@@ -4,19 +4,211 @@ the fix."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
+import numpy as np
 import yaml
 from pydantic import ValidationError
 
+from snakectl.analysis.checks import expect_problem
+from snakectl.core import registry
+from snakectl.core.spec import scalar_types
 from snakectl.io.errors import ScenarioError, format_validation
 from snakectl.io.scenario import RESERVED_COLUMNS, Scenario
-from snakectl.io.schema import scenario_model
+from snakectl.io.schema import DEFAULT_TYPES, UNION_PATHS, models_in, scenario_model
 from snakectl.kinematics.snake import det_A_phi, near_singular
 
 #: Most control instants a run may have (duration x control rate).
 MAX_STEPS = 5e7
 _MAX_STEPS_TEXT = "5e7"
+#: Largest scenario file, bytes: the shipped ones are under 4 KiB; a bigger file is a mistake
+#: (a data file given by accident) and is refused before it is read or parsed.
+MAX_FILE_BYTES = 1 << 20
+#: Deepest nesting of mappings and lists in a scenario file; the schema needs 5 levels, and a
+#: deeper document would exhaust Python's recursion in the parser or the validator.
+MAX_DEPTH = 64
+
+
+#: Most values a scenario file may expand to once its aliases are resolved (the shipped ones
+#: have a few hundred): a bound on a file that is small but expands without end ("billion laughs").
+MAX_NODES = 100_000
+
+
+class _StructureError(yaml.MarkedYAMLError):
+    """A document the loader refuses by its shape; ``key`` is the dotted key it was found at."""
+
+    def __init__(self, key: str | None, problem: str, mark, fix: str):
+        super().__init__(None, None, problem, mark)
+        self.key = key
+        self.fix = fix
+
+
+class StrictLoader(yaml.SafeLoader):
+    """A SafeLoader that stops composing deeper than :data:`MAX_DEPTH` levels (before Python's
+    own recursion limit is reached), with the line it got to."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _StructureError(
+                    None,
+                    f"the nesting is deeper than {MAX_DEPTH} levels",
+                    self.peek_event().start_mark,
+                    f"flatten the document: a scenario needs a few levels, at most {MAX_DEPTH}.",
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+# YAML 1.2 floats: PyYAML (YAML 1.1) reads 1e3 or 1e308 without a dot as text, which a text
+# field would then keep and an ``equals:`` bound would compare as a string
+StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def _dotted(path: tuple) -> str:
+    return "".join(
+        f"[{p}]" if isinstance(p, int) else (("." if i else "") + str(p)) for i, p in enumerate(path)
+    )
+
+
+def _check_nodes(root) -> None:
+    """Refuse duplicate keys (at any depth, with the dotted key and both lines), aliases that
+    contain themselves, and a document that expands to more than :data:`MAX_NODES` values."""
+    sizes: dict[int, int] = {}
+    checked: set[int] = set()
+
+    def walk(node, path: tuple, ancestors: frozenset) -> int:
+        if id(node) in ancestors:
+            raise _StructureError(
+                _dotted(path) or None,
+                "an alias refers to the mapping or list that contains it, so the value nests without end",
+                node.start_mark,
+                "remove the self-referring alias (*name inside the value marked &name).",
+            )
+        if id(node) in sizes:
+            return sizes[id(node)]
+        n = 1
+        inside = ancestors | {id(node)}
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key_node, value_node in node.value:
+                key = key_node.value if isinstance(key_node, yaml.ScalarNode) else None
+                if key is not None and id(node) not in checked:
+                    if key in seen:
+                        raise _StructureError(
+                            _dotted((*path, key)),
+                            f"the key '{key}' appears a second time in the same mapping, first at line "
+                            f"{seen[key].start_mark.line + 1}, again",
+                            key_node.start_mark,
+                            "keep one of the two entries (YAML would silently use the last one).",
+                        )
+                    seen[key] = key_node
+                n += walk(value_node, (*path, key if key is not None else "?"), inside)
+            checked.add(id(node))
+        elif isinstance(node, yaml.SequenceNode):
+            for i, item in enumerate(node.value):
+                n += walk(item, (*path, i), inside)
+        if n > MAX_NODES:
+            raise _StructureError(
+                _dotted(path) or None,
+                f"the document expands to more than {MAX_NODES} values once its aliases are resolved",
+                node.start_mark,
+                "write the scenario without nested aliases; the shipped ones hold a few hundred values.",
+            )
+        sizes[id(node)] = n
+        return n
+
+    walk(root, (), frozenset())
+
+
+def parse_yaml(text: str):
+    """Parse scenario YAML: safe tags only, no duplicate keys, bounded depth and size.
+
+    Raises
+    ------
+    yaml.YAMLError
+        For a syntax error, or a refused structure (then with ``key`` and ``fix`` attributes).
+    """
+    loader = StrictLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_nodes(node)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
+
+
+class CommandLineValue(str):
+    """The text of a ``--set key=value`` override, parsed only once the key's type is known
+    (:func:`typed_override`); ``item`` is the whole ``key=value`` as typed."""
+
+    item: str
+
+    def __new__(cls, text: str, item: str):
+        obj = super().__new__(cls, text)
+        obj.item = item
+        return obj
+
+
+def field_annotation(dotted: str, data: dict):
+    """The annotation of the scenario field at a dotted key, with each component key read as the
+    type ``data`` gives it (or its default); None for a key the schema does not have."""
+    model = scenario_model()
+    parts = dotted.split(".")
+    for i, part in enumerate(parts):
+        field = model.model_fields.get(part) if model is not None else None
+        if field is None:
+            return None
+        if i == len(parts) - 1:
+            return field.annotation
+        kind = UNION_PATHS.get(tuple(parts[: i + 1]))
+        subs = models_in(field.annotation)
+        if kind is None:
+            model = subs[0] if len(subs) == 1 else None
+            continue
+        node = data
+        for p in parts[: i + 1]:
+            node = node.get(p) if isinstance(node, dict) else None
+        typ = node.get("type", DEFAULT_TYPES[kind]) if isinstance(node, dict) else DEFAULT_TYPES[kind]
+        model = registry.get(kind, typ).spec if typ in registry.types(kind) else None
+    return None
+
+
+def typed_override(dotted: str, value: CommandLineValue, data: dict, path: str = "--set"):
+    """The value of a ``--set`` override for its key's type: the raw text for a text field
+    (``name=123`` is the name "123"), YAML flow syntax otherwise (numbers, booleans, lists,
+    mappings; a boolean for a number is then refused by the schema)."""
+    ann = field_annotation(dotted, data)
+    if ann is not None and scalar_types(ann) and scalar_types(ann) <= {str, type(None)}:
+        return str(value)
+    try:
+        return parse_yaml(str(value))
+    except yaml.YAMLError as exc:
+        prob = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ScenarioError(
+            path,
+            dotted,
+            f"the value {str(value)!r} does not parse ({prob}).",
+            "write a number, true or false, or a YAML flow list or mapping, e.g. --set initial.g=[0, 0, 0].",
+            origin=f"from the command line: --set {value.item}",
+        ) from None
+
+
+def _from_override(key: str | None, dotted: str) -> bool:
+    return key is not None and (key == dotted or key.startswith((dotted + ".", dotted + "[")))
 
 
 def load_scenario(path, overrides: dict | None = None) -> Scenario:
@@ -27,7 +219,9 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
     path : str or Path
         The YAML file.
     overrides : dict, optional
-        Dotted keys to values, applied on top of the file (``{"control_rate_hz": 1000}``).
+        Dotted keys to values, applied on top of the file in order (``{"control_rate_hz": 1000}``);
+        a :class:`CommandLineValue` is parsed for its key's type first, and an error it causes
+        says that it came from the command line.
 
     Returns
     -------
@@ -46,6 +240,14 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
             "the file does not exist." if not p.exists() else "this is not a file.",
             "give the path of a scenario YAML file, e.g. scenarios/paper_section5.yaml.",
         )
+    size = p.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise ScenarioError(
+            str(p),
+            None,
+            f"the file has {size} bytes, more than the {MAX_FILE_BYTES} (1 MiB) a scenario may have.",
+            "give the scenario file itself (a few KiB of YAML), not a data file.",
+        )
     try:
         text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -56,11 +258,13 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
             "check its permissions and that it is UTF-8 text.",
         ) from None
     try:
-        data = yaml.safe_load(text)
+        data = parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         prob = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        if isinstance(exc, _StructureError):
+            raise ScenarioError(str(p), exc.key, f"{prob} (line {mark.line + 1}).", exc.fix) from None
         raise ScenarioError(
             str(p),
             None,
@@ -81,15 +285,31 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
             f"the top level is a {type(data).__name__}, not a mapping.",
             "write the scenario as 'key: value' lines.",
         )
+    cli = {}
     for dotted, value in (overrides or {}).items():
+        if isinstance(value, CommandLineValue):
+            cli[dotted] = value.item
+            value = typed_override(dotted, value, data, str(p))
         _set_dotted(data, dotted, value, str(p))
     try:
-        spec = scenario_model().model_validate(data)
-    except ValidationError as exc:
-        raise format_validation(str(p), exc, data) from None
-    scen = Scenario(p, spec, text)
-    check_run_name(str(p), spec.name)
-    check_semantics(scen)
+        try:
+            spec = scenario_model().model_validate(data)
+        except ValidationError as exc:
+            raise format_validation(str(p), exc, data) from None
+        scen = Scenario(p, spec, text)
+        check_run_name(str(p), spec.name)
+        check_semantics(scen)
+    except ScenarioError as exc:
+        if not cli or exc.origin:
+            raise
+        # the user must learn which of the file and the command line to correct
+        blamed = [item for dotted, item in cli.items() if _from_override(exc.key, dotted)]
+        origin = (
+            f"from the command line: --set {blamed[-1]}"
+            if blamed
+            else "with " + ", ".join(f"--set {item}" for item in cli.values()) + " applied"
+        )
+        raise ScenarioError(exc.path, exc.key, exc.problem, exc.fix, origin=origin) from None
     return scen
 
 
@@ -232,6 +452,17 @@ def check_semantics(scen: Scenario) -> None:
             f"numbers) and must not reuse the names of the run's own columns ({', '.join(clash) or '-'}).",
             "build them with Signals.of_controller([...]) and rename the clashing diagnostics.",
         )
+    has_z = "z" in names
+    # the run adds metrics.slip when its plant keeps a slip log (its spec says so)
+    has_slip = bool(getattr(spec.plant, "keeps_slip_log", False))
+    # indices count the table's rows, not those a (possibly shortened) run reaches: a shorter
+    # --set duration keeps the file valid, and check reports the windows it did not reach
+    n_windows = len(scen.rows)
+    for i, entry in enumerate(spec.expect):
+        found = expect_problem(entry, has_z=has_z, has_slip=has_slip, n_windows=n_windows)
+        if found is not None:
+            sub, problem, fix = found
+            raise ScenarioError(path, f"expect[{i}]" + (f".{sub}" if sub else ""), problem, fix)
     if spec.control_mode == "continuous":
         plant_ok = getattr(type(spec.plant), "supports_continuous", False)
         ctrl_ok = plant_ok and controller.continuous() is not None
@@ -244,6 +475,33 @@ def check_semantics(scen: Scenario) -> None:
                 f"{spec.controller.type} controller.",
                 "use control_mode: zoh.",
             )
+    if scen.dt > scen.duration:
+        raise ScenarioError(
+            path,
+            "control_rate_hz",
+            f"the control period 1 / control_rate_hz = {scen.dt:.4g} s is longer than the run "
+            f"({scen.duration:g} s): the controller would act once, at t = 0.",
+            f"raise control_rate_hz to at least {1.0 / scen.duration:.4g} Hz, or lengthen 'duration'.",
+        )
+    record = spec.outputs.record_rate_hz
+    if record > spec.control_rate_hz * (1.0 + 1e-12):
+        # refused rather than clamped: a time series at another rate than the file says would
+        # be read at the wrong times
+        raise ScenarioError(
+            path,
+            "outputs.record_rate_hz",
+            f"{record:g} Hz is above control_rate_hz = {spec.control_rate_hz:g} Hz; a recorded sample is a "
+            "control instant, so it cannot be recorded faster than the controller runs.",
+            f"set outputs.record_rate_hz <= {spec.control_rate_hz:g} (or raise control_rate_hz).",
+        )
+    if 1.0 / record > scen.duration * (1.0 + 1e-12):
+        raise ScenarioError(
+            path,
+            "outputs.record_rate_hz",
+            f"the record period 1 / {record:g} Hz = {1.0 / record:.4g} s is longer than the run "
+            f"({scen.duration:g} s): the time series and the recording would hold its two ends only.",
+            f"set outputs.record_rate_hz >= {1.0 / scen.duration:.4g}.",
+        )
     check_period = getattr(spec.plant, "control_period_problem", None)
     problem = check_period(scen.dt) if check_period is not None else None
     if problem is not None:
@@ -265,13 +523,31 @@ def check_semantics(scen: Scenario) -> None:
             "inverted and the controller is undefined.",
             "choose joint angles in (-pi, pi) with phi1 != phi2, e.g. 'nominal'.",
         )
+    # a plant may check what only it knows (MuJoCo: physics-step counts, compiling, settling)
+    plant_check = getattr(spec.plant, "validation_problem", None)
+    found = (
+        plant_check(scen.dt, scen.duration, scen.gamma, np.asarray(spec.initial.g, float), phi)
+        if plant_check is not None
+        else None
+    )
+    if found is not None:
+        key, problem, fix = found
+        raise ScenarioError(path, "plant" + (f".{key}" if key else ""), problem + ".", fix)
 
 
 __all__ = [
+    "MAX_DEPTH",
+    "MAX_FILE_BYTES",
     "MAX_NAME_BYTES",
     "MAX_NAME_CHARS",
+    "MAX_NODES",
     "MAX_STEPS",
+    "CommandLineValue",
+    "StrictLoader",
     "check_run_name",
     "check_semantics",
+    "field_annotation",
     "load_scenario",
+    "parse_yaml",
+    "typed_override",
 ]

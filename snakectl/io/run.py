@@ -81,8 +81,19 @@ def build_plant(scen: Scenario):
     try:
         plant.reset(np.asarray(scen.spec.initial.g, float), scen.initial_phi())
     except PlantError as exc:
+        if exc.reason == StopReason.SINGULAR_SHAPE:
+            raise ScenarioError(
+                str(scen.path),
+                "initial",
+                str(exc) + ".",
+                "choose a non-singular initial shape on flat ground.",
+            ) from None
+        # anything else at reset is the physics failing at rest (MuJoCo settling): the plant's doing
         raise ScenarioError(
-            str(scen.path), "initial", str(exc) + ".", "choose a non-singular initial shape on flat ground."
+            str(scen.path),
+            "plant",
+            f"the plant failed before t = 0 ({exc}).",
+            "keep the masses, friction, wheel radius, contact settings and timestep near their defaults.",
         ) from None
     return plant
 
@@ -520,6 +531,7 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None, on_phase
     """
     out = Path(out_dir)
     check_budget(scen, out, scen.build_controller().signals.size)  # refused before any file
+    new_folder = not out.exists()
     prepare_run_folder(out)
     identity = _run_identity(scen)
     phase = _Phase(on_phase)
@@ -529,7 +541,14 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None, on_phase
         # wall time measures the simulation alone; Ctrl-C here stops the run honestly too
         phase("compile")
         c0 = time.perf_counter()
-        simulate_scenario(scen, n_steps=3)
+        try:
+            simulate_scenario(scen, n_steps=3)
+        except ScenarioError:
+            # a plant that fails at rest (a long MuJoCo settling that validation does not
+            # repeat) is bad input: it leaves no folder behind
+            if new_folder and out.is_dir() and not any(out.iterdir()):
+                out.rmdir()
+            raise
         compile_s = time.perf_counter() - c0
         if on_start is not None:
             on_start()
