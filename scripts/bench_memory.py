@@ -4,9 +4,10 @@ runs of 5e5, 5e6 and 5e7 control steps.
 Each run is the paper's scenario on the kinematic plant at 1 kHz (zero-order hold), its table
 followed by a straight line at 0.3 m/s up to the duration that gives the step count, figures on
 and the record rate of the file (100 Hz), run by the CLI in a child process whose peak resident
-set is read from ``wait4``. A 2 s run of the same scenario, in the same session, is the baseline
-(interpreter, numba, MuJoCo and Rerun loaded, kernels compiled): the figure that matters is what
-a run adds to it. Targets: the 5e6-step run <= 600 MB, and the 5e7-step run completes.
+set is read from ``wait4``. A 2 s run of the same scenario, in the same session and after a
+first one that fills the kernel cache, is the baseline (interpreter, numba, Rerun and matplotlib
+loaded, kernels loaded from the cache): the figure that matters is what a run adds to it.
+Targets: the 5e6-step run <= 600 MB, and the 5e7-step run completes.
 
 Usage: ``python scripts/bench_memory.py [--steps 5e5,5e6,5e7] [--check]``.
 """
@@ -67,6 +68,7 @@ def main() -> int:
     counts = [int(float(x)) for x in args.steps.split(",")]
     ok = True
     with tempfile.TemporaryDirectory() as tmp:
+        run(2001, Path(tmp) / "warm-up")  # compiles the kernels if the cache lacks them (LLVM's memory)
         base_mb, base_wall, _ = run(2001, Path(tmp) / "baseline")
         print(f"baseline (2e3 steps): peak RSS {base_mb:7.1f} MB, {base_wall:6.1f} s wall")
         for n in counts:

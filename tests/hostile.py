@@ -1,5 +1,6 @@
-"""Helpers shared by the hostile-input tests (``tests/test_hostile_*.py``): a short valid
-scenario to mutate, the CLI in a subprocess, and the assertions on a refusal.
+"""Helpers shared by the hostile-input tests (``tests/test_hostile_*.py``) that mutate a
+scenario: a short valid scenario, dotted edits, and the assertions on a refusal or an honest
+end. The CLI in a subprocess is :mod:`hostile_cli`'s.
 
 Imported as a local module, like ``conftest``.
 """
@@ -8,21 +9,21 @@ from __future__ import annotations
 
 import copy
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import yaml
+from hostile_cli import cli, shown
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_section5.yaml"
 EXIT_BAD_INPUT = 2
 
 
-def base() -> dict:
-    """The paper's scenario shortened to 0.5 s (two rows), figures off: quick to run."""
+def base(name: str = "hostile_base") -> dict:
+    """The paper's scenario shortened to 0.5 s (two rows), figures off, no expect: bounds (the
+    paper's name windows and breakpoints of its nine-row table): quick to run."""
     data = yaml.safe_load(PAPER.read_text(encoding="utf-8"))
-    data["name"] = "hostile_base"
+    data["name"] = name
     data["duration"] = 0.5
     data["reference"]["table"] = [
         {"t0": 0.0, "t1": 0.25, "v": [0.0, 0.0, 0.0]},
@@ -60,21 +61,6 @@ def write(tmp: Path, data, name: str = "scenario.yaml") -> Path:
     else:
         p.write_text(yaml.safe_dump(copy.deepcopy(data), sort_keys=False), encoding="utf-8")
     return p
-
-
-def cli(tmp: Path, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:
-    """``python -m snakectl.cli ARGS`` with the working directory tmp."""
-    return subprocess.run(
-        [sys.executable, "-m", "snakectl.cli", *args],
-        capture_output=True,
-        text=True,
-        cwd=tmp,
-        timeout=timeout,
-    )
-
-
-def shown(proc: subprocess.CompletedProcess) -> str:
-    return f"exit {proc.returncode}\n--- stdout ---\n{proc.stdout}\n--- stderr ---\n{proc.stderr}"
 
 
 def assert_refused(proc, out: Path | None, *names: str) -> None:

@@ -24,6 +24,8 @@ import yaml
 from snakectl.io.errors import ScenarioError
 from snakectl.io.loading import load_scenario
 
+import hostile
+
 #: Whole runs and subprocesses: minutes (``-m "not slow"`` skips them while working).
 pytestmark = pytest.mark.slow
 
@@ -34,17 +36,7 @@ EXIT_BAD_INPUT = 2
 
 def base_scenario() -> dict:
     """The paper's scenario, shortened to 0.5 s with a two-row table that covers it."""
-    data = yaml.safe_load(PAPER.read_text(encoding="utf-8"))
-    data["name"] = "cli_errors_base"
-    data["duration"] = 0.5
-    data["reference"]["table"] = [
-        {"t0": 0.0, "t1": 0.25, "v": [0.0, 0.0, 0.0]},
-        {"t0": 0.25, "t1": 0.5, "v": [0.6, 0.0, 0.0], "dv_dt": [0.0, 0.0, 0.05]},
-    ]
-    data["outputs"]["figures"] = False
-    # the paper's bounds name windows and breakpoints of its nine-row table, which this one lacks
-    data["expect"] = []
-    return data
+    return hostile.base("cli_errors_base")
 
 
 def write_yaml(path: Path, data) -> Path:

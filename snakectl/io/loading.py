@@ -298,7 +298,10 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
             raise format_validation(str(p), exc, data) from None
         scen = Scenario(p, spec, text)
         check_run_name(str(p), spec.name)
-        check_semantics(scen)
+        # a plant chosen on the command line (--plant) may lack what the file's bounds measure:
+        # those bounds are check's to report on the run, not a reason to refuse the file
+        plant_from_cli = any(k == "plant" or k.startswith("plant.type") for k in (overrides or {}))
+        check_semantics(scen, plant_from_cli=plant_from_cli)
     except ScenarioError as exc:
         if not cli or exc.origin:
             raise
@@ -373,9 +376,12 @@ def check_run_name(path: str, name: str) -> None:
         raise ScenarioError(path, "name", problem + " It becomes the name of the run folder.", fix)
 
 
-def check_semantics(scen: Scenario) -> None:
+def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
     """Checks that need more than one key: table coverage, run size, control mode against the
-    components, control period against the plant, a singular initial shape.
+    components, control period against the plant, a singular initial shape, ``expect:``.
+
+    ``plant_from_cli``: the plant was replaced on the command line; ``expect:`` bounds on its
+    slip log are then accepted even if it keeps none (``check`` reports them on the run).
 
     (The reference shape cannot be singular: eta_r1 - eta_r2 = 2 tan gamma* > 0 by (36).)
     """
@@ -454,7 +460,7 @@ def check_semantics(scen: Scenario) -> None:
         )
     has_z = "z" in names
     # the run adds metrics.slip when its plant keeps a slip log (its spec says so)
-    has_slip = bool(getattr(spec.plant, "keeps_slip_log", False))
+    has_slip = plant_from_cli or bool(getattr(spec.plant, "keeps_slip_log", False))
     # indices count the table's rows, not those a (possibly shortened) run reaches: a shorter
     # --set duration keeps the file valid, and check reports the windows it did not reach
     n_windows = len(scen.rows)
