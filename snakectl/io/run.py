@@ -48,15 +48,6 @@ from snakectl.sim.result import RunResult
 from snakectl.sim.run import simulate
 
 
-def _jsonable(value):
-    """numpy values in a summary (e.g. from a controller's reset) as plain JSON."""
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
-
-
 @dataclass
 class RunOutcome:
     """What :func:`run_scenario` returns.
@@ -375,7 +366,7 @@ def _write_summary(out: Path, summary: dict) -> None:
     so the write is never cut in half."""
     tmp = out / ("summary.json" + _TMP)
     with signals.deferred():
-        tmp.write_text(json.dumps(_strict_json(summary), indent=2, allow_nan=False, default=_jsonable))
+        tmp.write_text(json.dumps(_strict_json(summary), indent=2, allow_nan=False))
         tmp.replace(out / "summary.json")
 
 

@@ -234,12 +234,8 @@ def run_continuous(
                         on_chunk(k0, chunk)
                 k0 += k
     except KeyboardInterrupt:  # between chunks
-        if recorder.samples == 0:
-            raise  # nothing was recorded: the run stopped before its first step
         why = interrupted_stop(max(0, k0 - 1) * dt)
-    if recorder.samples == 0 and why is not None and why.reason == StopReason.INTERRUPTED:
-        raise KeyboardInterrupt(why.message)
-    return recorder.result(why, wall)
+    return recorder.result(why, wall)  # re-raises the interrupt if it came before any sample
 
 
 __all__ = ["run_continuous"]

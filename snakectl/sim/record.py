@@ -10,9 +10,11 @@ the samples it records.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-from snakectl.core.stop import Stop
+from snakectl.core.stop import Stop, StopReason
 from snakectl.sim.result import RunResult
 
 #: Control instants per chunk (about 0.4 kB each at the control rate: some 7 MB a chunk).
@@ -20,23 +22,22 @@ CHUNK = 16384
 
 
 class Recorder:
-    """Keeps the control samples ``k = 0, stride, 2 stride, ...`` of a run and its last sample.
+    """Keeps the control samples ``k = 0, stride, 2 stride, ...`` of a run and its last sample,
+    in arrays allocated once at their final size (no copy when the run ends).
 
     Parameters
     ----------
     stride : int
         Keep one control instant in ``stride`` (1: every one).
-    n_steps : int, optional
-        The run's control instants: the kept samples are then written into arrays allocated
-        once at their final size (no copy when the run ends).
+    n_steps : int
+        The run's control instants.
     """
 
-    def __init__(self, stride: int = 1, n_steps: int | None = None):
+    def __init__(self, stride: int, n_steps: int):
         if stride < 1:
             raise ValueError(f"stride must be >= 1, got {stride}")
         self.stride = int(stride)
-        self.capacity = None if n_steps is None else -(-int(n_steps) // self.stride) + 1
-        self._parts: list[RunResult] = []
+        self.capacity = -(-int(n_steps) // self.stride) + 1
         self._buffers: RunResult | None = None
         self._kept = 0
         self._last: RunResult | None = None
@@ -50,11 +51,8 @@ class Recorder:
         first = (-k0) % self.stride  # the first instant of the chunk that is a multiple of stride
         idx = np.arange(first, m, self.stride)
         if idx.size:
-            if self.capacity is None:  # an index array: a copy, so the loop may reuse its buffers
-                self._parts.append(chunk.take(idx))
-            else:
-                self._store(chunk, idx)
-        self._last = chunk.take(np.array([m - 1]))
+            self._store(chunk, idx)
+        self._last = chunk.take(np.array([m - 1]))  # an index array: a copy of the loop's buffer
         self._last_kept = bool(idx.size) and idx[-1] == m - 1
         self.samples = k0 + m
 
@@ -72,17 +70,26 @@ class Recorder:
         self._kept = z
 
     def result(self, stop: Stop | None, wall_s: float) -> RunResult:
-        """The kept samples (the run's last sample always among them), ended by ``stop``."""
+        """The kept samples (the run's last sample always among them), ended by ``stop``.
+
+        Raises
+        ------
+        KeyboardInterrupt
+            If a signal stopped the run before its first control step: there is no run.
+        """
         if self._last is None:
+            if stop is not None and stop.reason == StopReason.INTERRUPTED:
+                raise KeyboardInterrupt(stop.message)
             raise ValueError("the run recorded no sample")
-        if self.capacity is None:
-            parts = list(self._parts)
-            if not self._last_kept:
-                parts.append(self._last)
-            return RunResult.concat(parts, stop, wall_s)
         if not self._last_kept:
             self._store(self._last, np.array([0]))
-        return RunResult.concat([self._buffers.take(slice(0, self._kept))], stop, wall_s)
+        return replace(
+            self._buffers.take(slice(0, self._kept)),
+            completed=stop is None,
+            stop_reason=None if stop is None else stop.reason,
+            stop_message=None if stop is None else stop.message,
+            wall_s=wall_s,
+        )
 
 
 def _allocate(like: RunResult, n: int) -> RunResult:

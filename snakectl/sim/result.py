@@ -87,41 +87,6 @@ class RunResult:
             wall_s=self.wall_s,
         )
 
-    @classmethod
-    def concat(cls, parts, stop: Stop | None, wall_s: float) -> RunResult:
-        """The samples of consecutive parts, ended by ``stop`` (None: completed); one part's
-        arrays are taken as they are, not copied."""
-        parts = list(parts)
-        ref = parts[0].ref
-        if len(parts) == 1:
-            p = parts[0]
-            return cls(
-                p.t,
-                p.state,
-                p.ctrl,
-                p.signals,
-                p.ref,
-                p.controller_ns,
-                stop is None,
-                None if stop is None else stop.reason,
-                None if stop is None else stop.message,
-                wall_s,
-            )
-        return cls(
-            t=np.concatenate([p.t for p in parts]),
-            state=np.concatenate([p.state for p in parts]),
-            ctrl=np.concatenate([p.ctrl for p in parts]),
-            signals=parts[0].signals,
-            ref=type(ref)(
-                **{f: np.concatenate([getattr(p.ref, f) for p in parts]) for f in ref.__dataclass_fields__}
-            ),
-            controller_ns=np.concatenate([p.controller_ns for p in parts]),
-            completed=stop is None,
-            stop_reason=None if stop is None else stop.reason,
-            stop_message=None if stop is None else stop.message,
-            wall_s=wall_s,
-        )
-
     def has(self, name: str) -> bool:
         """Whether the controller outputs a signal of this name."""
         return name in self.signals

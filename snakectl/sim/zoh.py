@@ -123,12 +123,8 @@ def run_zoh(
                         on_chunk(k0, chunk)
                 k0 += m
     except KeyboardInterrupt:  # between chunks
-        if recorder.samples == 0:
-            raise  # nothing was recorded: the run stopped before its first control step
         why = interrupted_stop(max(0, k0 - 1) * dt)
-    if recorder.samples == 0 and why is not None and why.reason == StopReason.INTERRUPTED:
-        raise KeyboardInterrupt(why.message)
-    return recorder.result(why, wall)
+    return recorder.result(why, wall)  # re-raises the interrupt if it came before any sample
 
 
 #: Stops detected on the sample itself (its measurement or its command): that sample is kept.

@@ -20,7 +20,7 @@ import numba
 
 from snakectl.control.base import CMD
 from snakectl.kinematics.snake import near_singular
-from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT
+from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE
 
 
 def _load_mj_step():
@@ -57,6 +57,8 @@ N_ST = 7
 # slip-log row (see MujocoPlant.layout): time, pose, shape, rates, actuator ctrl and force,
 # then the sensor vector
 L_T, L_G, L_PHI, L_PHI_DOT, L_CTRL, L_FORCE, L_SENSORS = 0, 1, 4, 6, 8, 10, 12
+# (g, phi, phi_dot) of a row is a measurement, in the measurement's layout
+assert (L_PHI - L_G, L_PHI_DOT - L_G, L_CTRL - L_G) == (M_PHI, M_PHI_DOT, STATE_SIZE)
 #: (name, width) of the leading columns of a slip-log row, in the order of the L_* offsets.
 LOG_HEAD = (("t", 1), ("g", 3), ("phi", 2), ("phi_dot", 2), ("ctrl", 2), ("act_force", 2))
 
@@ -100,15 +102,8 @@ def observe(qpos, qvel, iv, st, gamma, out):
 @numba.njit(cache=True, nogil=True)
 def log_row(row, h, qpos, qvel, ctrl, act_force, sensordata, iv, st, gamma):
     """Write one slip-log row (layout LOG_HEAD, then the sensor vector)."""
-    r = iv[I_ROOT]
     row[L_T] = st[S_STEPS] * h
-    row[L_G] = qpos[r]
-    row[L_G + 1] = qpos[r + 1]
-    row[L_G + 2] = read_theta(qpos, iv, st, gamma)
-    row[L_PHI] = qpos[iv[I_Q1]]
-    row[L_PHI + 1] = qpos[iv[I_Q2]]
-    row[L_PHI_DOT] = qvel[iv[I_D1]]
-    row[L_PHI_DOT + 1] = qvel[iv[I_D2]]
+    observe(qpos, qvel, iv, st, gamma, row[L_G : L_G + STATE_SIZE])  # g, phi, phi_dot: a measurement
     row[L_CTRL] = ctrl[iv[I_A1]]
     row[L_CTRL + 1] = ctrl[iv[I_A2]]
     row[L_FORCE] = act_force[iv[I_A1]]
