@@ -295,6 +295,158 @@ def _cmd_validate(args) -> int:
     return status
 
 
+class _SweepProgress:
+    """A study's progress on stderr: a bar with points done, not completed and the ETA (``bar``),
+    a line per finished point (``lines``), or nothing."""
+
+    def __init__(self, name: str, mode: str | None):
+        import time
+
+        self.name = name
+        self.mode = mode or ("bar" if sys.stderr.isatty() else "none")
+        self.t0 = time.monotonic()
+        self.n_start = None
+        self.failed = 0
+
+    def __call__(self, row, done: int, total: int) -> None:
+        import time
+
+        if row is None:
+            self.n_start = done
+            if self.mode == "lines":
+                print(f"{self.name}: {total} points, {done} kept from before", file=sys.stderr, flush=True)
+            return
+        self.failed += 0 if row["completed"] else 1
+        if self.mode == "lines":
+            state = "completed" if row["completed"] else f"NOT completed ({row['stop_reason']})"
+            print(
+                f"{self.name}: {row['point']} {state} in {row['wall_s']:.1f} s ({done}/{total})",
+                file=sys.stderr,
+                flush=True,
+            )
+        elif self.mode == "bar":
+            ran = done - (self.n_start or 0)
+            left = total - done
+            el = time.monotonic() - self.t0
+            eta = el / ran * left if ran else float("nan")
+            eta_s = f"{int(eta // 60)}m{int(eta % 60):02d}s" if eta == eta else "?"
+            bar = "#" * int(30 * done / max(1, total))
+            sys.stderr.write(
+                f"\r{self.name} [{bar:<30}] {done}/{total} points, {self.failed} not completed, ETA {eta_s} "
+            )
+            sys.stderr.flush()
+
+    def done(self) -> None:
+        if self.mode == "bar":
+            sys.stderr.write("\n")
+
+
+def _cmd_sweep(args) -> int:
+    from snakectl.study.points import load_study
+    from snakectl.study.pool import LocalPool
+    from snakectl.study.sweep import check_folder, sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise ScenarioError(
+            "--workers", None, f"must be at least 1 (got {args.workers}).", "give e.g. --workers 2."
+        )
+    if args.workers is not None and args.scheduler:
+        raise ScenarioError(
+            "--workers", None, "the local pool's size means nothing with --scheduler.", "give one of them."
+        )
+    if args.security and not args.scheduler:
+        raise ScenarioError(
+            "--security",
+            None,
+            "TLS settings are for a Dask scheduler.",
+            "give --scheduler tls://HOST:PORT too.",
+        )
+    study = load_study(args.study)
+    out = Path(args.out) if args.out else Path("runs") / f"study-{study.name}"
+    if args.out is not None and not args.out.strip():
+        raise ScenarioError("--out", None, "the output folder is empty.", "give --out a folder path.")
+    if args.redraw:
+        from snakectl.study.sweep import redraw
+
+        names = redraw(study, out)
+        print(
+            f"{study.name}: {len(names)} figure(s) drawn from {out / 'results.parquet'}: {', '.join(names)}"
+        )
+        return EXIT_OK
+    check_folder(out, study, args.resume)
+    if args.dry_run:
+        print(
+            f"{args.study}: valid ({study.name}: {len(study.points)} points over "
+            f"{', '.join(study.swept) or 'nothing'}; base {study.base})"
+        )
+        for p in study.points[:20]:
+            print(
+                f"  {p.id}: "
+                + (", ".join(f"{k} = {v!r}" for k, v in p.values.items()) or "(the base scenario)")
+            )
+        if len(study.points) > 20:
+            print(f"  ... and {len(study.points) - 20} more")
+        return EXIT_OK
+    if args.scheduler:
+        executor = _dask_executor(args.scheduler, args.security)
+    else:
+        executor = LocalPool(args.workers, out / "workers")
+    bar = _SweepProgress(study.name, args.progress)
+    outcome = sweep(study, out, executor, resume=args.resume, on_row=bar)
+    bar.done()
+    failed = outcome.failed
+    print(
+        f"{study.name}: {outcome.status}; {len(outcome.rows)} of {len(study.points)} points in the table, "
+        f"{len(outcome.rows) - len(failed)} completed, {len(failed)} not"
+        + (f" ({', '.join(sorted({str(r['stop_reason']) for r in failed}))})" if failed else "")
+        + f" -> {out / 'results.parquet'}"
+        + (f"; figures: {', '.join(outcome.figures)}" if outcome.figures else ""),
+        flush=True,
+    )
+    if outcome.signum is not None:
+        print(
+            f"snakectl: {signals.name(outcome.signum)} received: the study stopped; its table holds the "
+            "points "
+            f"that finished (--resume continues it).",
+            file=sys.stderr,
+        )
+        return signals.exit_status(outcome.signum)
+    return EXIT_RUN_STOPPED if failed else EXIT_OK
+
+
+def _dask_executor(address: str, security_file: str | None):
+    from urllib.parse import urlparse
+
+    from snakectl.study.cluster import DaskExecutor, load_security
+
+    url = urlparse(address if "://" in address else f"tcp://{address}")
+    if url.scheme not in ("tcp", "tls") or not url.hostname or url.port is None:
+        raise ScenarioError(
+            "--scheduler",
+            None,
+            f"{address!r} is not a Dask scheduler address.",
+            "give tcp://HOST:PORT or tls://HOST:PORT.",
+        )
+    security = load_security(security_file)
+    if url.scheme == "tcp" and url.hostname not in ("127.0.0.1", "localhost", "::1"):
+        print(
+            f"snakectl: warning: {address} is reached without TLS: anyone who can reach that scheduler "
+            "can run "
+            "code on its workers. Use tls:// with --security on any network you do not fully trust.",
+            file=sys.stderr,
+        )
+    try:
+        return DaskExecutor(address, security)
+    except OSError as exc:
+        raise ScenarioError(
+            "--scheduler",
+            None,
+            f"no Dask scheduler answered at {address} ({exc}).",
+            "start one (dask scheduler --host HOST) and its workers, or check the address and the TLS "
+            "settings.",
+        ) from None
+
+
 #: Most samples of alpha per eta_r (n_theta x n_rot): two float64 grids of 80 MB each.
 MAX_TF_GRID = 10_000_000
 #: Most evaluations of H a tf-check may make (samples x distinct eta_r): about 4 us each on
@@ -552,6 +704,36 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", help="also write the certificate to this JSON file")
     _add_common(c)
     c.set_defaults(func=_cmd_tf_check)
+    w = sub.add_parser(
+        "sweep",
+        help="run a study: a scenario over a grid, zipped lists, random draws and seeds (studies/README.md)",
+    )
+    w.add_argument("study", help="study YAML file")
+    w.add_argument("--out", help="the study's folder (default runs/study-NAME)")
+    w.add_argument("--workers", type=int, help="worker processes of the local pool (default: the cores)")
+    w.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run on a Dask scheduler (tcp://HOST:PORT or tls://...)"
+    )
+    w.add_argument(
+        "--security",
+        metavar="FILE",
+        help="YAML of Dask TLS settings for --scheduler (tls_ca_file, tls_client_cert, ...)",
+    )
+    w.add_argument(
+        "--resume", action="store_true", help="keep the points an earlier sweep into --out completed"
+    )
+    w.add_argument(
+        "--dry-run", action="store_true", help="validate the study and list its points; run nothing"
+    )
+    w.add_argument(
+        "--redraw",
+        action="store_true",
+        help="draw the study's figures again from the results in --out; run nothing",
+    )
+    w.add_argument(
+        "--progress", choices=("bar", "lines", "none"), help="progress on stderr (default: bar on a terminal)"
+    )
+    w.set_defaults(func=_cmd_sweep)
     return p
 
 
@@ -574,7 +756,7 @@ def _main(argv) -> int:
         if _announces_phases(argv):
             print("snakectl: phase imports", file=sys.stderr, flush=True)
         args = build_parser().parse_args(argv)
-        for name in args.plugin or []:
+        for name in getattr(args, "plugin", None) or []:
             _load_plugin(name)
         if getattr(args, "plant", None) and args.plant not in registry.types("plant"):
             raise ScenarioError(

@@ -3,7 +3,7 @@
 Every module belongs to a layer (its first sub-package under ``snakectl``); it may import from its
 own layer and from lower ones only. The order is the one of the README's layout section::
 
-    core, lie < kinematics < control, reference < plants < sim < analysis < io < cli
+    core, lie < kinematics < control, reference < plants < sim < analysis < io < study < cli
 """
 
 import ast
@@ -24,7 +24,8 @@ LAYERS = {
     "sim": 4,
     "analysis": 5,
     "io": 6,
-    "cli": 7,
+    "study": 7,
+    "cli": 8,
 }
 #: The package's front door (it loads the public names lazily, from every layer).
 FRONT = "snakectl"
@@ -145,3 +146,18 @@ def test_the_direction_check_reports_an_upward_import(module, line, expect):
 def test_the_private_check_reports_a_private_import(line):
     sources = dict(SOURCES, **{"snakectl.io.run": line + "\n" + SOURCES["snakectl.io.run"]})
     assert len(private_imports(sources)) == 1, private_imports(sources)
+
+
+def test_compiled_kernels_live_in_the_layers_that_name_the_cache():
+    """The numba cache is named after the sources of KERNEL_LAYERS only: a kernel anywhere else
+    could run stale compiled code after an edit."""
+    from snakectl.lie.jit import KERNEL_LAYERS
+
+    outside = [
+        mod
+        for mod, source in SOURCES.items()
+        if layer_of(mod) not in KERNEL_LAYERS
+        and mod != FRONT
+        and ("snakectl.lie.jit" in source or "import numba" in source or "from numba" in source)
+    ]
+    assert outside == []

@@ -23,7 +23,8 @@ ENV = RERUN_ENV
 #: deliberate change of behaviour records them again and says why. Last recorded when the
 #: metrics began to be folded in chunk by chunk: the decay rates and the rate-tracking RMS moved
 #: by rounding, <= 1e-14 relative, and a run stopped on a near-singular shape now includes the
-#: sample the stop was detected on; every other number is unchanged.)
+#: sample the stop was detected on; every other number is unchanged. Then extended, every earlier
+#: number unchanged bit for bit, by the slip of each window of the MuJoCo runs.)
 BASELINE = json.loads((Path(__file__).with_name("data") / "scenario_metrics.json").read_text())
 BASELINE_KEYS = ("completed", "stop_reason", "duration_s", "initial", "metrics", "transversality_along_run")
 

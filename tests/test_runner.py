@@ -113,3 +113,44 @@ def test_a_stopped_run_keeps_a_valid_recording(tmp_path):
         env=RERUN_ENV,
     )
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+def test_a_run_whose_controller_diverges_ends_with_a_summary(tmp_path):
+    """eps = 0.25 with k_g = 2 on a 1 kHz hold asks for rates the hold cannot follow: alpha grows
+    until H overflows. The run must stop as non-finite and still write its summary, its margins
+    NaN where H is not finite (it once raised LinAlgError while writing the time series)."""
+    root = Path(__file__).resolve().parents[1]
+    scen = load_scenario(
+        root / "scenarios" / "paper_section5.yaml",
+        {"controller.tf.eps": 0.25, "controller.k_g": 2.0, "outputs.figures": False},
+    )
+    s = run_scenario(scen, tmp_path / "run", artifacts="none").summary
+    assert not s["completed"] and s["stop_reason"] == "non_finite", s["stop_message"]
+    assert (tmp_path / "run" / "summary.json").is_file() and not (tmp_path / "run" / "recording.rrd").exists()
+    ts = np.load(tmp_path / "run" / "timeseries.npz")
+    sig = ts["sigma_min_H"]
+    assert np.isfinite(sig[:10]).all() and np.isnan(sig).any()
+
+
+def test_artifacts_failed_records_only_a_run_that_did_not_complete(tmp_path):
+    root = Path(__file__).resolve().parents[1]
+    ok = load_scenario(root / "scenarios" / "paper_section5.yaml", {"duration": 2.0})
+    s = run_scenario(ok, tmp_path / "ok", artifacts="failed").summary
+    assert s["completed"] and s["files"] == ["timeseries.npz"]
+    assert sorted(p.name for p in (tmp_path / "ok").iterdir()) == ["summary.json", "timeseries.npz"]
+    bad = load_scenario(
+        root / "scenarios" / "paper_section5.yaml",
+        {
+            "duration": 2.0,
+            "control_rate_hz": 10.0,
+            "outputs.record_rate_hz": 10.0,
+            "controller.k_g": 30.0,
+            "controller.k_eta": 30.0,
+        },
+    )
+    s = run_scenario(bad, tmp_path / "bad", artifacts="failed").summary
+    assert (
+        not s["completed"]
+        and "recording.rrd" in s["files"]
+        and (tmp_path / "bad" / "recording.rrd").is_file()
+    )

@@ -47,6 +47,7 @@ SUMMARY_PATHS = {
         "stop_phase",
         "recording_id",
         "settings_sha256_12",
+        "settings_sha256",
         "started_utc",
     ),
     "transversality_along_run": ("sample_rate_hz", "sigma_min_H_min", "tf_gap_min"),
@@ -77,6 +78,18 @@ Z_METRICS = ("z_norm_max", "z_norm_final")
 #: The metrics of a window (``window:``), those that need z, and those of a breakpoint (all need z).
 WINDOW_METRICS = ("t0", "t1", "position_error_max_m")
 Z_WINDOW_METRICS = ("z_norm_max", "z_norm_final", "z_decay_rate")
+#: The slip of a window (plants with a slip log): :func:`snakectl.analysis.slip.window_slip`.
+WINDOW_SLIP_METRICS = tuple(
+    f"slip.{k}"
+    for k in (
+        "samples",
+        "speed_rms_m_s",
+        "worst_wheel_lateral_rms_m_s",
+        "worst_wheel_lateral_rms_pct",
+        "friction_use_max",
+        "liftoff_fraction_max",
+    )
+)
 BREAKPOINT_METRICS = ("t", "z_before", "z_after", "jump", "typical_step", "jump_ratio")
 #: The keys of ``metrics.slip`` (plants with a slip log); their sub-keys are checked by the run.
 SLIP_KEYS = (
@@ -129,7 +142,9 @@ def expect_problem(e, *, has_z: bool, has_slip: bool, n_windows: int) -> tuple[s
     if e.window is not None and e.breakpoint is not None:
         return "", "the bound names both a window and a breakpoint.", "keep one of 'window' and 'breakpoint'."
     if e.window is not None:
-        names = WINDOW_METRICS + (Z_WINDOW_METRICS if has_z else ())
+        names = (
+            WINDOW_METRICS + (Z_WINDOW_METRICS if has_z else ()) + (WINDOW_SLIP_METRICS if has_slip else ())
+        )
         if e.metric not in names:
             return (
                 "metric",
@@ -222,14 +237,16 @@ def check_expectations(summary: dict, expect) -> list[Violation]:
         try:
             if e.window is not None:
                 where = f"{e.metric} in window {e.window}"
-                rows = summary["metrics"]["windows"]
-                value = rows[e.window][e.metric]
+                node = summary["metrics"]["windows"][e.window]
+                for part in e.metric.split("."):
+                    node = node[part]
+                value = node
             elif e.breakpoint is not None:
                 where = f"{e.metric} at breakpoint {e.breakpoint}"
                 value = summary["metrics"]["breakpoints"][e.breakpoint][e.metric]
             else:
                 value = _lookup(summary, e.metric)
-        except (KeyError, IndexError):
+        except (KeyError, IndexError, TypeError):  # TypeError: a window without slip samples (None)
             out.append(
                 Violation(where, "this metric is not in the summary (the run may have stopped early).")
             )
@@ -250,6 +267,7 @@ __all__ = [
     "SLIP_KEYS",
     "SUMMARY_PATHS",
     "WINDOW_METRICS",
+    "WINDOW_SLIP_METRICS",
     "Z_METRICS",
     "Z_WINDOW_METRICS",
     "Violation",

@@ -233,7 +233,59 @@ def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma, mu):
     }
 
 
-def physics_validation(plant, command_stats: dict, duration_s: float, record_rate_hz: float):
+def window_slip(log, layout, wheel_radius, wheel_static_load, mu, rows) -> list[dict | None]:
+    """The slip of each reference-table row: the ``slip`` block of ``metrics.windows[i]``.
+
+    Parameters
+    ----------
+    log : ndarray, shape (n, width)
+        The slip log.
+    layout : SensorLayout
+    wheel_radius : float
+        m.
+    wheel_static_load : float
+        A wheel's share of the snake's weight at rest, N (lift-off: below 1 % of it).
+    mu : float
+        Sliding friction coefficient.
+    rows : list of (float, float)
+        The windows ``[t0, t1)``, s of plant time.
+
+    Returns
+    -------
+    list of dict or None
+        Per row (None where the log has no sample): ``samples``; ``speed_rms_m_s`` (of P_c, in the
+        row); ``worst_wheel_lateral_rms_m_s``; ``worst_wheel_lateral_rms_pct``, in % of the *whole
+        run's* speed RMS, so that rows compare on one scale and a row at rest does not divide by its
+        own near-zero speed; ``friction_use_max`` (1 = on the cone; None if no wheel touched);
+        ``liftoff_fraction_max`` (the worst wheel's share of the row's samples without load).
+    """
+    s = slip_series(log, layout, wheel_radius, mu)
+    t = log[:, layout.columns["t"]][:, 0]
+    speed_rms = float(np.sqrt(np.mean(s["speed"] ** 2))) if t.size else 0.0
+    scale = 100.0 / speed_rms if speed_rms > 0 else float("nan")
+    lifted = (~s["found"]) | (s["normal"] < _LIFTOFF_SHARE * wheel_static_load)
+    out: list[dict | None] = []
+    for t0, t1 in rows:
+        sel = (t >= t0) & (t < t1)
+        if not np.any(sel):
+            out.append(None)
+            continue
+        lat = np.sqrt(np.mean(s["lateral"][sel] ** 2, axis=0))
+        use = s["friction_use"][sel]
+        out.append(
+            {
+                "samples": int(np.count_nonzero(sel)),
+                "speed_rms_m_s": float(np.sqrt(np.mean(s["speed"][sel] ** 2))),
+                "worst_wheel_lateral_rms_m_s": float(lat.max()),
+                "worst_wheel_lateral_rms_pct": float(lat.max() * scale),
+                "friction_use_max": float(np.nanmax(use)) if np.any(np.isfinite(use)) else None,
+                "liftoff_fraction_max": float(np.mean(lifted[sel], axis=0).max()),
+            }
+        )
+    return out
+
+
+def physics_validation(plant, command_stats: dict, duration_s: float, record_rate_hz: float, rows=()):
     """The ``metrics.slip`` block of a physics run and the slip columns of its time series.
 
     Parameters
@@ -247,6 +299,9 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
         The run's requested duration, s.
     record_rate_hz : float
         Rate of the time-series file, Hz (the slip columns are thinned to about it).
+    rows : sequence of (float, float)
+        The reference-table rows ``[t0, t1)``, s: ``summary["windows"]`` holds the slip of each
+        (:func:`window_slip`).
 
     Returns
     -------
@@ -265,6 +320,9 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
     for w, frac in zip(summary["wheels"], lifted, strict=True):
         summary["wheels"][w]["liftoff_fraction_every_step"] = float(frac)
     summary["liftoff_fraction_max"] = max(summary["liftoff_fraction_max"], float(lifted.max()))
+    summary["windows"] = window_slip(
+        log, plant.layout, spec.wheel_radius, plant.weight_n / 6.0, spec.friction, rows
+    )
     force = log[:, plant.layout.columns["act_force"]]
     summary["actuators"] = {
         "command_saturated_fraction": command_stats["command_saturated_fraction"],
@@ -288,4 +346,12 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
     return summary, ts
 
 
-__all__ = ["SEGMENT_ORDER", "WHEEL_ORDER", "physics_validation", "replay", "slip_series", "slip_summary"]
+__all__ = [
+    "SEGMENT_ORDER",
+    "WHEEL_ORDER",
+    "physics_validation",
+    "replay",
+    "slip_series",
+    "slip_summary",
+    "window_slip",
+]

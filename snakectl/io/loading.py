@@ -211,26 +211,27 @@ def _from_override(key: str | None, dotted: str) -> bool:
     return key is not None and (key == dotted or key.startswith((dotted + ".", dotted + "[")))
 
 
-def load_scenario(path, overrides: dict | None = None) -> Scenario:
-    """Read, validate and check a scenario file.
+def read_mapping(path, example: str = "scenarios/paper_section5.yaml") -> tuple[Path, str, dict]:
+    """Read a YAML file that must hold one mapping (a scenario, a study), strictly.
 
     Parameters
     ----------
     path : str or Path
-        The YAML file.
-    overrides : dict, optional
-        Dotted keys to values, applied on top of the file in order (``{"control_rate_hz": 1000}``);
-        a :class:`CommandLineValue` is parsed for its key's type first, and an error it causes
-        says that it came from the command line.
+    example : str
+        A shipped file of the same kind, named in the fixes.
 
     Returns
     -------
-    Scenario
+    path : Path
+    text : str
+        The file as read (UTF-8).
+    data : dict
+        Its mapping (duplicate keys, anchors that multiply, depth and size refused).
 
     Raises
     ------
     ScenarioError
-        With the file, the key and the fix, for anything that would make the run meaningless.
+        Naming the file and the fix.
     """
     p = Path(path)
     if not p.is_file():
@@ -238,15 +239,15 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
             str(p),
             None,
             "the file does not exist." if not p.exists() else "this is not a file.",
-            "give the path of a scenario YAML file, e.g. scenarios/paper_section5.yaml.",
+            f"give the path of a YAML file of this kind, e.g. {example}.",
         )
     size = p.stat().st_size
     if size > MAX_FILE_BYTES:
         raise ScenarioError(
             str(p),
             None,
-            f"the file has {size} bytes, more than the {MAX_FILE_BYTES} (1 MiB) a scenario may have.",
-            "give the scenario file itself (a few KiB of YAML), not a data file.",
+            f"the file has {size} bytes, more than the {MAX_FILE_BYTES} (1 MiB) such a file may have.",
+            "give the file itself (a few KiB of YAML), not a data file.",
         )
     try:
         text = p.read_text(encoding="utf-8")
@@ -276,15 +277,40 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
             str(p),
             None,
             "the file is empty.",
-            "write a scenario mapping; scenarios/paper_section5.yaml is an example.",
+            f"write a mapping of keys; {example} is an example.",
         )
     if not isinstance(data, dict):
         raise ScenarioError(
             str(p),
             None,
             f"the top level is a {type(data).__name__}, not a mapping.",
-            "write the scenario as 'key: value' lines.",
+            "write the file as 'key: value' lines.",
         )
+    return p, text, data
+
+
+def load_scenario(path, overrides: dict | None = None) -> Scenario:
+    """Read, validate and check a scenario file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+    overrides : dict, optional
+        Dotted keys to values, applied on top of the file in order (``{"control_rate_hz": 1000}``);
+        a :class:`CommandLineValue` is parsed for its key's type first, and an error it causes
+        says that it came from the command line.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        With the file, the key and the fix, for anything that would make the run meaningless.
+    """
+    p, text, data = read_mapping(path)
     cli = {}
     for dotted, value in (overrides or {}).items():
         if isinstance(value, CommandLineValue):
@@ -316,22 +342,60 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
     return scen
 
 
-def _set_dotted(data: dict, dotted: str, value, path: str) -> None:
-    keys = dotted.split(".")
-    node = data
-    for k in keys[:-1]:
-        nxt = node.get(k)
-        if nxt is None:
-            nxt = node[k] = {}
-        if not isinstance(nxt, dict):
+_PART = re.compile(r"([^.\[\]]+)((?:\[\d+\])*)")
+
+
+def _key_parts(dotted: str, path: str) -> list[str | int]:
+    """``initial.g[0]`` as ``["initial", "g", 0]``: mapping keys and list indices."""
+    out: list[str | int] = []
+    for part in dotted.split("."):
+        m = _PART.fullmatch(part)
+        if m is None:
             raise ScenarioError(
                 path,
                 dotted,
-                f"'{k}' is not a mapping, so it has no sub-keys.",
+                "is not a dotted key.",
+                "write keys as name.sub.key, with [i] for the i-th item of a list (initial.g[0]).",
+            )
+        out.append(m.group(1))
+        out += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+    return out
+
+
+def _set_dotted(data: dict, dotted: str, value, path: str) -> None:
+    keys = _key_parts(dotted, path)
+    node = data
+    for i, k in enumerate(keys):
+        last = i == len(keys) - 1
+        if isinstance(k, int):
+            if not isinstance(node, list) or k >= len(node):
+                size = f"a list of {len(node)} items" if isinstance(node, list) else "not a list"
+                raise ScenarioError(
+                    path,
+                    dotted,
+                    f"item [{k}] does not exist: the key holds {size}.",
+                    "give the whole list in the scenario (e.g. initial.phi: [2.09, -2.09]) or an index "
+                    "within it.",
+                )
+            if last:
+                node[k] = value
+            else:
+                node = node[k]
+            continue
+        if not isinstance(node, dict):
+            raise ScenarioError(
+                path,
+                dotted,
+                f"'{keys[i - 1]}' is not a mapping, so it has no sub-keys.",
                 "override the whole key instead.",
             )
+        if last:
+            node[k] = value
+            break
+        nxt = node.get(k)
+        if nxt is None and not isinstance(keys[i + 1], int):
+            nxt = node[k] = {}
         node = nxt
-    node[keys[-1]] = value
 
 
 #: Longest scenario name, in characters and in UTF-8 bytes: the name is a folder's name, and file
@@ -555,5 +619,6 @@ __all__ = [
     "field_annotation",
     "load_scenario",
     "parse_yaml",
+    "read_mapping",
     "typed_override",
 ]

@@ -146,9 +146,11 @@ def simulate_scenario(
     return result, initial, plant, controller
 
 
-def _versions() -> dict:
+def versions(*extra: str) -> dict:
+    """Python's version and the installed versions of the packages a run depends on (and of
+    ``extra`` packages); None for one that is not installed."""
     out = {"python": platform.python_version()}
-    for pkg in ("snakectl", "numpy", "numba", "scipy", "mujoco", "rerun-sdk"):
+    for pkg in ("snakectl", "numpy", "numba", "scipy", "mujoco", "rerun-sdk", *extra):
         try:
             out[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:
@@ -406,14 +408,25 @@ def _stop_facts(signum: int | None, phase: str | None, detail: str) -> dict:
     }
 
 
+def settings_digest(scen: Scenario) -> str:
+    """SHA-256 (hex) of a scenario's resolved settings, every key with its default filled in: two
+    runs with the same digest ran the same scenario (a study resumes on it)."""
+    settings = json.dumps(scen.spec.model_dump(mode="json"), sort_keys=True, default=str)
+    return hashlib.sha256(settings.encode()).hexdigest()
+
+
 def _run_identity(scen: Scenario) -> dict:
     """The run's start time and a recording id unique to the run: the scenario's name, a digest
     of its resolved settings (plant, controller, seed, ...), the start time and a random part."""
     started = datetime.now(UTC)
-    settings = json.dumps(scen.spec.model_dump(mode="json"), sort_keys=True, default=str)
-    digest = hashlib.sha256(settings.encode()).hexdigest()[:12]
-    rid = f"{scen.spec.name}-{digest}-{started:%Y%m%dT%H%M%S}Z-{uuid.uuid4().hex[:8]}"
-    return {"recording_id": rid, "settings_sha256_12": digest, "started_utc": started.isoformat()}
+    digest = settings_digest(scen)
+    rid = f"{scen.spec.name}-{digest[:12]}-{started:%Y%m%dT%H%M%S}Z-{uuid.uuid4().hex[:8]}"
+    return {
+        "recording_id": rid,
+        "settings_sha256_12": digest[:12],
+        "settings_sha256": digest,
+        "started_utc": started.isoformat(),
+    }
 
 
 def _identity_summary(scen: Scenario, identity: dict) -> dict:
@@ -427,7 +440,9 @@ def _identity_summary(scen: Scenario, identity: dict) -> dict:
     }
 
 
-def _stopped_before_start(scen: Scenario, out: Path, phase: str | None, signum, identity) -> RunOutcome:
+def _stopped_before_start(
+    scen: Scenario, out: Path, phase: str | None, signum, identity, artifacts: str
+) -> RunOutcome:
     """A signal before the first control step: an honest, empty result (properties-only
     recording and a summary)."""
     summary = {
@@ -436,23 +451,26 @@ def _stopped_before_start(scen: Scenario, out: Path, phase: str | None, signum, 
         "duration_requested_s": scen.duration,
         **_stop_facts(signum, phase, f"during the {phase} phase, before the first control step"),
         "metrics": None,
-        "files": ["recording.rrd"],
+        "files": [] if artifacts == "none" else ["recording.rrd"],
         "files_missing": [],
-        "versions": _versions(),
+        "versions": versions(),
     }
     with signals.deferred():  # a second signal must not cut these two short writes in half
         try:
-            try:
-                write_empty_recording(out / "recording.rrd", summary, scen.text)
-            except RuntimeError as exc:
-                raise _recording_failed(out / "recording.rrd", exc) from None
+            if artifacts != "none":
+                try:
+                    write_empty_recording(out / "recording.rrd", summary, scen.text)
+                except RuntimeError as exc:
+                    raise _recording_failed(out / "recording.rrd", exc) from None
             _write_summary(out, summary)
         except OSError as exc:
             raise _write_failed(scen, out, exc, phase) from None
     return RunOutcome(summary=summary, result=None, out_dir=out)
 
 
-def _stopped_while_writing(scen, out, result, summary, written, phase, got, identity, stop) -> RunOutcome:
+def _stopped_while_writing(
+    scen, out, result, summary, written, phase, got, identity, stop, keep
+) -> RunOutcome:
     """A signal after the loop, while the run was reduced and written: the complete files stay,
     the one in progress is removed, and the summary says what is missing and why."""
     with signals.deferred():  # a further signal must not cut this short write in half
@@ -461,9 +479,10 @@ def _stopped_while_writing(scen, out, result, summary, written, phase, got, iden
         except OSError as exc:
             raise _write_failed(scen, out, exc, phase) from None
         expected = ["timeseries.npz"]
-        if scen.spec.outputs.figures:
+        if keep and scen.spec.outputs.figures:
             expected += figures.figure_files(result)
-        expected.append("recording.rrd")
+        if keep:
+            expected.append("recording.rrd")
         missing = [f for f in expected if f not in written]
         note = f"during the {phase} phase; not written: {', '.join(missing) or 'nothing'}"
         if summary is None:
@@ -472,7 +491,7 @@ def _stopped_while_writing(scen, out, result, summary, written, phase, got, iden
                 "duration_s": float(result.t[-1]),
                 "duration_requested_s": scen.duration,
                 "metrics": None,
-                "versions": _versions(),
+                "versions": versions(),
             }
         if stop is not None:  # the loop had stopped already (e.g. a first Ctrl-C): say both
             summary.update(stop)
@@ -492,7 +511,13 @@ def _stopped_while_writing(scen, out, result, summary, written, phase, got, iden
     return RunOutcome(summary=summary, result=result, out_dir=out)
 
 
-def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None, on_phase=None) -> RunOutcome:
+#: What a run writes besides its summary and time series (:func:`run_scenario`'s ``artifacts``).
+ARTIFACTS = ("all", "failed", "none")
+
+
+def run_scenario(
+    scen: Scenario, out_dir, progress=None, on_start=None, on_phase=None, artifacts: str = "all"
+) -> RunOutcome:
     """Run a scenario and write its run folder.
 
     Parameters
@@ -507,6 +532,10 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None, on_phase
         Called once the kernels are compiled and the run itself begins.
     on_phase : callable, optional
         ``on_phase(name)`` on entering each phase of :data:`PHASES`.
+    artifacts : {"all", "failed", "none"}
+        Which runs write the recording and the figures (``outputs.figures``): every run, only a
+        run that did not complete (a study keeps what explains a failure), or none; the summary
+        and the time series are always written.
 
     Returns
     -------
@@ -520,6 +549,8 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None, on_phase
     RunWriteError
         A file could not be written (its message says why); the run's files are removed.
     """
+    if artifacts not in ARTIFACTS:
+        raise ValueError(f"artifacts must be one of {ARTIFACTS}, not {artifacts!r}")
     out = Path(out_dir)
     check_budget(scen, out, scen.build_controller().signals.size)  # refused before any file
     new_folder = not out.exists()
@@ -555,24 +586,32 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None, on_phase
             on_chunk=online,
         )
     except KeyboardInterrupt:
-        return _stopped_before_start(scen, out, phase.now, _signal_since(n_signals), identity)
+        return _stopped_before_start(scen, out, phase.now, _signal_since(n_signals), identity, artifacts)
     stop = None
     if result.stop_reason == StopReason.INTERRUPTED:  # the loop caught the signal; say which one
         when = result.stop_message.replace("interrupted by the user ", "")
         stop = _stop_facts(_signal_since(n_signals), "loop", f"in the loop {when}")
     written: list[str] = []
     summary = None
+    keep = artifacts == "all" or (artifacts == "failed" and not result.completed)
     try:
         phase("metrics")
         metrics = online.result()
         ts = timeseries(result, controller, slice(None))
         if hasattr(plant, "slip_log"):
             metrics["slip"], slip_ts = physics_validation(
-                plant, online.command_stats(), scen.duration, scen.spec.outputs.record_rate_hz
+                plant, online.command_stats(), scen.duration, scen.spec.outputs.record_rate_hz, rows
             )
+            # each row's slip beside its tracking metrics: a map can say which row is infeasible
+            by_row = {
+                (float(a), float(b)): w
+                for (a, b), w in zip(rows, metrics["slip"].pop("windows"), strict=True)
+            }
+            for w in metrics["windows"]:
+                w["slip"] = by_row.get((w["t0"], w["t1"]))
             ts.update(slip_ts)
         written.append(_write_timeseries(out, ts))
-        if scen.spec.outputs.figures:
+        if keep and scen.spec.outputs.figures:
             phase("figures")
             written += figures.write_figures(
                 result, scen.gamma, plant.geometry, [r[0] for r in rows[1:]], out
@@ -617,17 +656,28 @@ def run_scenario(scen: Scenario, out_dir, progress=None, on_start=None, on_phase
                 "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
             },
             "files": list(written),
-            "versions": _versions(),
+            "versions": versions(),
             "command": " ".join(sys.argv),
         }
         _finish_summary(summary, identity, stop, result.completed)
         summary = _strict_json(summary)
-        phase("recording")
-        _write_recording(out, summary, scen, ts, plant, written)
+        summary["files"] = list(written)
+        if keep:
+            phase("recording")
+            _write_recording(out, summary, scen, ts, plant, written)
         _write_summary(out, summary)
     except KeyboardInterrupt:
         return _stopped_while_writing(
-            scen, out, result, summary, written, phase.now, signals.received()[n_signals:], identity, stop
+            scen,
+            out,
+            result,
+            summary,
+            written,
+            phase.now,
+            signals.received()[n_signals:],
+            identity,
+            stop,
+            keep,
         )
     except OSError as exc:
         raise _write_failed(scen, out, exc, phase.now) from None
@@ -664,6 +714,7 @@ def _write_recording(out: Path, summary: dict, scen: Scenario, ts: dict, plant, 
 
 
 __all__ = [
+    "ARTIFACTS",
     "PHASES",
     "RUN_FILES",
     "RunOutcome",
@@ -671,7 +722,9 @@ __all__ = [
     "prepare_run_folder",
     "record_stride",
     "run_scenario",
+    "settings_digest",
     "simulate_scenario",
     "stale_files",
     "timeseries",
+    "versions",
 ]

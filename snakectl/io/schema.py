@@ -73,7 +73,8 @@ class ExpectSpec(Spec):
     """
     window: Annotated[int, Field(ge=0)] | None = None
     """Index of a reference-table row: the metric of ``metrics.windows[window]`` (``z_norm_max``,
-    ``z_norm_final``, ``position_error_max_m``, ``z_decay_rate``).
+    ``z_norm_final``, ``position_error_max_m``, ``z_decay_rate``; with a slip log
+    ``slip.worst_wheel_lateral_rms_pct``, ``slip.friction_use_max``, ``slip.liftoff_fraction_max``, ...).
     """
     breakpoint: Annotated[int, Field(ge=0)] | None = None
     """Index of a row boundary (0: the start of row 1): the metric of ``metrics.breakpoints[...]`` (``jump``,

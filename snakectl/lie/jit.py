@@ -8,8 +8,10 @@ modes give the same numbers.
 
 numba invalidates a cached kernel only when *its own* source file changes, not when a kernel
 it calls (in another module) does, so a stale cache could run old code. The cache therefore
-lives in a folder named after a hash of all of the package's sources
-(``$XDG_CACHE_HOME/snakectl/numba-<hash>``), unless ``NUMBA_CACHE_DIR`` is set.
+lives in a folder named after a hash of the sources of every layer that may hold a kernel
+(:data:`KERNEL_LAYERS`; ``tests/test_layers.py`` checks that no other does), so that editing the
+analysis, the I/O or the command line does not recompile anything:
+``$XDG_CACHE_HOME/snakectl/numba-<hash>``, unless ``NUMBA_CACHE_DIR`` is set.
 """
 
 from __future__ import annotations
@@ -20,11 +22,14 @@ from pathlib import Path
 
 import numba
 
+#: The layers whose modules may define compiled kernels (and so name the cache).
+KERNEL_LAYERS = ("core", "lie", "kinematics", "control", "reference", "plants", "sim")
+
 
 def _source_hash() -> str:
     h = hashlib.sha256()
-    root = Path(__file__).resolve().parents[1]  # the package, every layer
-    for p in sorted(root.rglob("*.py")):
+    root = Path(__file__).resolve().parents[1]  # the package
+    for p in sorted(q for layer in KERNEL_LAYERS for q in (root / layer).rglob("*.py")):
         h.update(str(p.relative_to(root)).encode())
         h.update(p.read_bytes())
     return h.hexdigest()[:16]

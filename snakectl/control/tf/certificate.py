@@ -71,10 +71,13 @@ def margins(theta3, Q, eta_r, gamma, prm):
     -------
     sigma_min : float
     gap : float
-        ``|eta_r1 + f_eta1 - eta_r2 - f_eta2|``.
+        ``|eta_r1 + f_eta1 - eta_r2 - f_eta2|``. Both NaN where H is not finite (a diverged run).
     """
     H, f = h_matrix(theta3, Q, eta_r, gamma, prm)
-    lam = np.linalg.eigvalsh(H @ H.T)
+    HHt = H @ H.T
+    if not np.all(np.isfinite(HHt)):  # alpha finite but so large that H overflows: no margin
+        return np.nan, np.nan
+    lam = np.linalg.eigvalsh(HHt)
     sig = math.sqrt(max(lam[0], 0.0))
     gap = abs(eta_r[0] + f[3] - eta_r[1] - f[4])
     return sig, gap

@@ -1,0 +1,313 @@
+"""The figures of a study, drawn from its results table (``outputs.figures``).
+
+``line``: a metric against one key, a line per value of the others; ``map``: a heat map over two
+swept keys with a criterion drawn as a contour, a panel per reference row for a per-row metric;
+``histogram`` and ``ecdf``: the distribution of metrics over the points that completed.
+A point that did not complete is drawn hollow (line), hatched with its stop reason (map), or left
+out and counted (histogram, ecdf).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import LogNorm, Normalize
+
+_SHORT = {
+    "tipped_over": "tipped",
+    "near_singular_shape": "singular",
+    "non_finite": "NaN",
+    "timeout": "timeout",
+    "worker_died": "died",
+    "interrupted": "stopped",
+    "terminated": "stopped",
+}
+
+
+def _expand(column: str, n_windows: int) -> list[str]:
+    if "[*]" in column:
+        return [column.replace("[*]", f"[{i}]") for i in range(n_windows)]
+    return [column]
+
+
+def _num(v) -> float:
+    if v is None or isinstance(v, bool | str):
+        return math.nan
+    return float(v)
+
+
+def _label(column: str) -> str:
+    return column.removeprefix("metrics.")
+
+
+def _window_title(rows, column: str) -> str:
+    if "windows[" not in column:
+        return _label(column)
+    i = column.split("windows[")[1].split("]")[0]
+    for r in rows:
+        t0, t1 = r.get(f"metrics.windows[{i}].t0"), r.get(f"metrics.windows[{i}].t1")
+        if t0 is not None:
+            scale = _num(r.get("time_scale")) or 1.0
+            return f"row {i}: paper time [{t0 / scale:g}, {t1 / scale:g}) s"
+    return f"row {i}"
+
+
+def _grid(n: int) -> tuple[int, int]:
+    cols = min(n, 3)
+    return math.ceil(n / cols), cols
+
+
+def _values(rows, key):
+    out = []
+    for r in rows:
+        v = r.get(key)
+        if v not in out:
+            out.append(v)
+    try:
+        return sorted(out)
+    except TypeError:
+        return out
+
+
+def _line(study, rows, fig_spec, path: Path) -> None:
+    x, ys = fig_spec.x, _expand(fig_spec.y, study.n_windows)
+    by = fig_spec.by if fig_spec.by is not None else [k for k in study.swept if k != x]
+    nr, nc = _grid(len(ys))
+    fig, axes = plt.subplots(
+        nr, nc, figsize=(max(8.0, 5.2 * nc), 3.8 * nr + 1.2), squeeze=False, layout="constrained"
+    )
+    # where x is not a swept key, each point is labelled with the swept keys the lines do not show
+    tags = [k for k in study.swept if k not in by and k != x] if x not in study.swept else []
+    groups = {}
+    for r in rows:
+        groups.setdefault(tuple(r.get(k) for k in by), []).append(r)
+    cmap = plt.get_cmap("viridis" if len(groups) > 10 else "tab10")
+    for ax, y in zip(axes.flat, ys, strict=False):
+        done_x, done_y = [], []
+        for gi, (g, members) in enumerate(sorted(groups.items(), key=lambda kv: str(kv[0]))):
+            # along a swept x, or along the swept keys the points are labelled with
+            members = sorted(
+                members, key=lambda r: tuple(_num(r.get(k)) for k in tags) if tags else _num(r.get(x))
+            )
+            xs = np.array([_num(r.get(x)) for r in members])
+            vs = np.array([_num(r.get(y)) for r in members])
+            ok = np.array([bool(r.get("completed")) for r in members])
+            color = cmap(gi / max(1, len(groups) - 1)) if len(groups) > 10 else cmap(gi % 10)
+            label = ", ".join(
+                f"{k} = {v:g}" if isinstance(v, int | float) else f"{k} = {v}"
+                for k, v in zip(by, g, strict=True)
+            )
+            # the line joins the runs that completed; a run that stopped is a hollow marker
+            ax.plot(xs[ok], vs[ok], "-o", color=color, lw=1.2, ms=5, label=label or None)
+            ax.plot(xs[~ok], vs[~ok], "o", mfc="none", mec=color, ms=7)
+            done_x += list(xs[ok])
+            done_y += list(vs[ok])
+            if tags and len(rows) <= 40:
+                for r, xv, yv in zip(members, xs, vs, strict=True):
+                    if r.get("completed") and np.isfinite(xv) and np.isfinite(yv):
+                        text = ", ".join(f"{_label(k).split('.')[-1]} {r.get(k):g}" for k in tags)
+                        ax.annotate(
+                            text, (xv, yv), textcoords="offset points", xytext=(4, 3), fontsize=6, color=color
+                        )
+        if fig_spec.criterion is not None:
+            ax.axhline(
+                fig_spec.criterion, color="0.3", ls="--", lw=1, label=f"criterion {fig_spec.criterion:g}"
+            )
+        if fig_spec.log:
+            ax.set_yscale("log")
+        if fig_spec.logx:
+            ax.set_xscale("log")
+        # the axes span the completed runs: a diverged run (1e48 rad/s) would flatten the rest
+        for values, setter, log in (
+            (done_x, ax.set_xlim, fig_spec.logx),
+            (done_y, ax.set_ylim, fig_spec.log),
+        ):
+            v = np.array([u for u in values if np.isfinite(u) and (u > 0 or not log)])
+            if v.size:
+                lo, hi = v.min(), v.max()
+                if log:
+                    setter(lo / 1.6, hi * 1.6)
+                else:
+                    pad = 0.08 * (hi - lo) if hi > lo else 0.1 * abs(hi) + 1e-12
+                    setter(lo - pad, hi + pad)
+        ax.set_xlabel(_label(x))
+        ax.set_ylabel(_label(y) if len(ys) == 1 else _label(fig_spec.y.split("].")[-1]))
+        ax.set_title(_window_title(rows, y) if len(ys) > 1 else "")
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[len(ys) :]:
+        ax.axis("off")
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    if labels:
+        fig.legend(
+            handles,
+            labels,
+            loc="outside lower center",
+            ncol=min(3 if nc == 1 else 4, len(labels)),
+            fontsize=8,
+            frameon=False,
+        )
+    fig.suptitle(
+        f"{study.name}: {fig_spec.name}  (hollow: the run did not complete; axes span the runs that did)",
+        fontsize=10,
+    )
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _criterion_outline(ax, z, cells, level: float) -> None:
+    """The boundary of the cells that meet the criterion (completed, value <= level), drawn along
+    the cell edges: on a grid of runs, a contour interpolated between cells would claim values
+    that no run measured."""
+    ok = np.array([[c is not None and bool(c.get("completed")) for c in row] for row in cells]) & (
+        np.nan_to_num(z, nan=np.inf) <= level
+    )
+    ny, nx = ok.shape
+    for i in range(ny):
+        for j in range(nx):
+            if not ok[i, j]:
+                continue
+            for di, dj, seg in (
+                (-1, 0, ([j - 0.5, j + 0.5], [i - 0.5, i - 0.5])),
+                (1, 0, ([j - 0.5, j + 0.5], [i + 0.5, i + 0.5])),
+                (0, -1, ([j - 0.5, j - 0.5], [i - 0.5, i + 0.5])),
+                (0, 1, ([j + 0.5, j + 0.5], [i - 0.5, i + 0.5])),
+            ):
+                ii, jj = i + di, j + dj
+                if not (0 <= ii < ny and 0 <= jj < nx and ok[ii, jj]):
+                    ax.plot(*seg, color="tab:blue", lw=2.5, solid_capstyle="round")
+
+
+def _map(study, rows, fig_spec, path: Path) -> None:
+    xs, ys = _values(rows, fig_spec.x), _values(rows, fig_spec.y)
+    metrics = _expand(fig_spec.metric, study.n_windows)
+    nr, nc = _grid(len(metrics))
+    fig, axes = plt.subplots(
+        nr, nc, figsize=(4.6 * nc + 0.8, 3.6 * nr + 0.6), squeeze=False, layout="constrained"
+    )
+    cells = {(r.get(fig_spec.x), r.get(fig_spec.y)): r for r in rows}
+    grids = []
+    for m in metrics:
+        z = np.full((len(ys), len(xs)), np.nan)
+        for i, yv in enumerate(ys):
+            for j, xv in enumerate(xs):
+                r = cells.get((xv, yv))
+                if r is not None:
+                    z[i, j] = _num(r.get(m))
+        grids.append(z)
+    finite = np.concatenate([g[np.isfinite(g)] for g in grids]) if grids else np.empty(0)
+    if fig_spec.log:
+        pos = finite[finite > 0]
+        lo = pos.min() if pos.size else 1e-3
+        hi = pos.max() if pos.size else 1.0
+        norm = LogNorm(vmin=lo, vmax=max(hi, lo * 10))
+    else:
+        norm = Normalize(vmin=finite.min() if finite.size else 0, vmax=finite.max() if finite.size else 1)
+    image = None
+    cmap = plt.get_cmap("magma_r")
+    for ax, m, z in zip(axes.flat, metrics, grids, strict=False):
+        shown = np.where(z > 0, z, np.nan) if fig_spec.log else z
+        image = ax.imshow(shown, origin="lower", aspect="auto", cmap=cmap, norm=norm)
+        for i, yv in enumerate(ys):
+            for j, xv in enumerate(xs):
+                r = cells.get((xv, yv))
+                if r is None:
+                    continue
+                text = f"{z[i, j]:.2g}" if np.isfinite(z[i, j]) else "-"
+                if not r.get("completed"):
+                    # a row the run never reached has no value; a value of a run that stopped later is real
+                    reason = _SHORT.get(r.get("stop_reason"), r.get("stop_reason") or "failed")
+                    text = f"{text}\n({reason})" if np.isfinite(z[i, j]) else reason
+                    ax.add_patch(
+                        plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", ec="0.6", lw=0)
+                    )
+                dark = np.isfinite(shown[i, j]) and sum(cmap(norm(shown[i, j]))[:3]) < 1.4
+                ax.text(j, i, text, ha="center", va="center", fontsize=7, color="white" if dark else "0.1")
+        if fig_spec.criterion is not None:
+            _criterion_outline(ax, z, [[cells.get((xv, yv)) for xv in xs] for yv in ys], fig_spec.criterion)
+        ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, int | float) else str(v) for v in xs])
+        ax.set_yticks(range(len(ys)), [f"{v:g}" if isinstance(v, int | float) else str(v) for v in ys])
+        ax.set_xlabel(_label(fig_spec.x))
+        ax.set_ylabel(_label(fig_spec.y))
+        ax.set_title(_window_title(rows, m) if len(metrics) > 1 else _label(m), fontsize=9)
+    for ax in list(axes.flat)[len(metrics) :]:
+        ax.axis("off")
+    if image is not None:
+        cb = fig.colorbar(image, ax=axes.ravel().tolist(), shrink=0.9)
+        cb.set_label(_label(fig_spec.metric.split("].")[-1]))
+        if fig_spec.criterion is not None:
+            cb.ax.axhline(fig_spec.criterion, color="tab:blue", lw=2)
+    crit = (
+        f"; inside blue: completed and at most {fig_spec.criterion:g}"
+        if fig_spec.criterion is not None
+        else ""
+    )
+    fig.suptitle(f"{study.name}: {fig_spec.name}  (hatched: the run did not complete{crit})", fontsize=10)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _distribution(study, rows, fig_spec, path: Path) -> None:
+    columns = [c for m in fig_spec.metrics for c in _expand(m, study.n_windows)]
+    nr, nc = _grid(len(columns))
+    fig, axes = plt.subplots(nr, nc, figsize=(4.6 * nc, 3.4 * nr), squeeze=False)
+    done = [r for r in rows if r.get("completed")]
+    for ax, c in zip(axes.flat, columns, strict=False):
+        v = np.array([_num(r.get(c)) for r in done])
+        v = v[np.isfinite(v)]
+        if v.size == 0:
+            ax.text(0.5, 0.5, "no value", ha="center", transform=ax.transAxes)
+        elif fig_spec.kind == "histogram":
+            bins = (
+                np.geomspace(v[v > 0].min(), v.max(), fig_spec.bins + 1)
+                if fig_spec.log and np.all(v > 0)
+                else fig_spec.bins
+            )
+            ax.hist(v, bins=bins, color="tab:blue", alpha=0.8)
+            ax.set_ylabel("points")
+        else:
+            s = np.sort(v)
+            ax.step(s, np.arange(1, s.size + 1) / s.size, where="post", color="tab:blue")
+            ax.set_ylabel("fraction of points")
+            ax.set_ylim(0, 1.02)
+        if v.size:
+            q = np.percentile(v, [50, 95])
+            ax.axvline(q[0], color="0.3", ls="--", lw=1)
+            ax.set_title(
+                f"{_window_title(rows, c)}\nmedian {q[0]:.3g}, p95 {q[1]:.3g}, max {v.max():.3g}", fontsize=8
+            )
+        if fig_spec.log:
+            ax.set_xscale("log")
+        ax.set_xlabel(_label(c))
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[len(columns) :]:
+        ax.axis("off")
+    fig.suptitle(f"{study.name}: {fig_spec.name}  ({len(done)} of {len(rows)} points completed)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+_DRAW = {"line": _line, "map": _map, "histogram": _distribution, "ecdf": _distribution}
+
+
+def write_figures(study, rows: list[dict], folder: Path) -> list[str]:
+    """Draw every figure of ``study.spec.outputs.figures`` from the rows; returns the file names."""
+    if not study.spec.outputs.figures or not rows:
+        return []
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    for f in study.spec.outputs.figures:
+        path = folder / f"{f.name}.png"
+        _DRAW[f.kind](study, rows, f, path)
+        out.append(path.name)
+    return out
+
+
+__all__ = ["write_figures"]

@@ -1,0 +1,313 @@
+"""Running a study: its points on an executor, the table written as they finish, the figures.
+
+The study's folder holds ``study.json`` (the study's text, its resolved points, the versions,
+start and end), ``results.parquet``, ``results.csv`` and ``results.jsonl`` (a row per point),
+``points/ID/`` (each point's run folder), ``figures/`` and ``workers/`` (the workers' logs).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sys
+import time
+import uuid
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+
+from snakectl.core import signals
+from snakectl.io.errors import ScenarioError
+from snakectl.io.run import versions
+from snakectl.study.points import Point, Study
+from snakectl.study.table import FILES, ResultsTable, make_row
+
+#: What a study writes in its folder (besides ``points/``, ``figures/`` and ``workers/``).
+STUDY_FILES = ("study.json", *FILES)
+
+
+@dataclass
+class SweepOutcome:
+    """What :func:`sweep` returns.
+
+    Attributes
+    ----------
+    rows : list of dict
+        One per point, in the study's order (as in ``results.parquet``).
+    folder : Path
+    status : str
+        ``completed`` (every point ran, whatever its result), ``interrupted`` or ``terminated``.
+    signum : int or None
+        The signal that stopped the study.
+    figures : list of str
+        The figure files written, relative to the folder.
+    """
+
+    rows: list[dict]
+    folder: Path
+    status: str
+    signum: int | None = None
+    figures: list[str] = field(default_factory=list)
+
+    @property
+    def failed(self) -> list[dict]:
+        return [r for r in self.rows if not r["completed"]]
+
+
+def check_folder(out: Path, study: Study, resume: bool) -> None:
+    """Refuse a folder that holds something other than this study's earlier sweep, or one that
+    holds it without ``--resume`` (a sweep never overwrites results it was not asked to continue).
+
+    Raises
+    ------
+    ScenarioError
+    """
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise ScenarioError(
+            str(out), None, "the output path exists and is not a folder.", "give --out a folder path."
+        )
+    entries = sorted(os.listdir(out))
+    if not entries:
+        return
+    try:
+        info = json.loads((out / "study.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        info = None
+    if not isinstance(info, dict) or "study" not in info:
+        raise ScenarioError(
+            str(out),
+            None,
+            "the folder is not empty and holds no study.json of a snakectl study "
+            f"({', '.join(entries[:3])}...).",
+            "give --out a new or empty folder.",
+        )
+    if not resume:
+        raise ScenarioError(
+            str(out),
+            None,
+            f"the folder holds the results of the study {info['study']!r} "
+            f"({len(info.get('points', []))} points).",
+            "give --resume to continue it (points already done with the same scenario are kept), or "
+            "another --out.",
+        )
+
+
+def _done_before(folder: Path, point: Point) -> dict | None:
+    """The summary of an earlier run of this point that completed with the same resolved scenario."""
+    try:
+        s = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if isinstance(s, dict) and s.get("completed") is True and s.get("settings_sha256") == point.digest:
+        return s
+    return None
+
+
+def _task(study: Study, point: Point, out: Path, kind: str = "run") -> dict:
+    rec = study.spec.outputs.recordings
+    return {
+        "kind": kind,
+        "point": point.id,
+        "nonce": uuid.uuid4().hex[:8],
+        "base": str(study.base),
+        "overrides": point.overrides,
+        "out": str((out / "points" / point.id).resolve()),
+        "artifacts": {"none": "none", "failed": "failed", "all": "all"}[rec],
+    }
+
+
+def _warm_tasks(study: Study, points: list[Point], out: Path) -> list[dict]:
+    """One short run per kind of point (plant, controller, control mode) to build the kernels."""
+    seen: dict[str, Point] = {}
+    for p in points:
+        seen.setdefault(p.kind, p)
+    return [_task(study, p, out, kind="warm") for p in seen.values()]
+
+
+def _row(point: Point, reply: dict, wall_s: float, timeout_s) -> dict:
+    s = reply.get("summary")
+    stop_reason = reply.get("stop_reason")
+    message = reply.get("error")
+    if reply.get("timed_out"):
+        stop_reason = "timeout"
+        got = (s or {}).get("stop_message")
+        message = (
+            f"stopped at timeout_s = {timeout_s:g} s of wall time" + (f" ({got})" if got else "")
+            if s
+            else message
+        )
+    return make_row(
+        point,
+        s,
+        wall_s=wall_s,
+        folder=f"points/{point.id}",
+        stop_reason=stop_reason,
+        stop_message=message if stop_reason else None,
+        error=reply.get("error"),
+    )
+
+
+def _write_info(out: Path, info: dict) -> None:
+    tmp = out / "study.json.tmp"
+    tmp.write_text(json.dumps(info, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    os.replace(tmp, out / "study.json")
+
+
+def sweep(study: Study, out, executor, resume: bool = False, on_row=None) -> SweepOutcome:
+    """Run every point of a study and write its folder.
+
+    Parameters
+    ----------
+    study : Study
+        From :func:`snakectl.study.points.load_study`.
+    out : str or Path
+        The study's folder (created; see :func:`check_folder`).
+    executor : Executor
+        :class:`~snakectl.study.pool.LocalPool` or :class:`~snakectl.study.cluster.DaskExecutor`.
+    resume : bool
+        Keep the points whose folder holds a completed summary of the same resolved scenario
+        (their rows say ``resumed: true``); run the others.
+    on_row : callable, optional
+        ``on_row(row, done, total)`` as each point finishes (progress).
+
+    Returns
+    -------
+    SweepOutcome
+        Also when SIGINT or SIGTERM stopped the study: the points that finished are in the table,
+        those that were running end as rows that say so, the others have no row.
+    """
+    from snakectl.study.figures import write_figures
+
+    out = Path(out)
+    check_folder(out, study, resume)
+    out.mkdir(parents=True, exist_ok=True)
+    started = datetime.now(UTC)
+    info = {
+        "study": study.name,
+        "study_file": str(study.path),
+        "study_text": study.text,
+        "base": str(study.base),
+        "base_text": study.base.read_text(encoding="utf-8"),
+        "swept": study.swept,
+        "points": [
+            {
+                "id": p.id,
+                "values": p.values,
+                "overrides": p.overrides,
+                "settings_sha256": p.digest,
+                "folder": f"points/{p.id}",
+            }
+            for p in study.points
+        ],
+        "executor": executor.describe(),
+        "resume": resume,
+        "versions": versions("pyarrow", "dask", "distributed"),
+        "command": " ".join(sys.argv),
+        "started_utc": started.isoformat(),
+        "finished_utc": None,
+        "status": "running",
+        "figures": [],
+    }
+    _write_info(out, info)
+    table = ResultsTable(out, [p.id for p in study.points])
+    by_id = {p.id: p for p in study.points}
+    pending = []
+    for p in study.points:
+        before = _done_before(out / "points" / p.id, p) if resume else None
+        if before is not None:
+            table.add(
+                make_row(
+                    p,
+                    before,
+                    wall_s=before.get("timing", {}).get("wall_s") or 0.0,
+                    folder=f"points/{p.id}",
+                    resumed=True,
+                )
+            )
+        else:
+            pending.append(p)
+    total = len(study.points)
+    if on_row is not None:
+        on_row(None, len(table.rows), total)
+    timeout_s = study.spec.timeout_s
+    tasks = [_task(study, p, out) for p in pending]
+    t_start = time.perf_counter()
+    signum = None
+    n0 = len(signals.received())
+    try:
+        executor.start(tasks, _warm_tasks(study, pending, out), timeout_s)
+    except KeyboardInterrupt:  # while the kernels were built: no point had started
+        got = signals.received()[n0:]
+        signum = got[0] if got else signal.SIGINT
+        executor.interrupt(signum)
+    while True:
+        try:
+            item = executor.poll()
+            if item is None:
+                if executor.finished():
+                    break
+                continue
+            task, reply = item
+            with signals.atomic():  # a row is written whole; a signal then stops the study
+                p = by_id[task["point"]]
+                row = _row(p, reply, reply.get("wall_s", time.perf_counter() - t_start), timeout_s)
+                table.add(row)
+            if on_row is not None:
+                on_row(row, len(table.rows), total)
+        except KeyboardInterrupt:
+            if signum is None:
+                got = signals.received()[n0:]
+                signum = got[0] if got else signal.SIGINT
+                with signals.deferred():  # a second Ctrl-C must not lose the rows still coming
+                    executor.interrupt(signum)
+    executor.close()
+    table.close()
+    with signals.deferred():
+        rows = table.sorted_rows()
+        table.write()
+        figures = write_figures(study, rows, out / "figures")
+        status = "completed" if signum is None else signals.STOP_SIGNALS.get(signum, "interrupted")
+        info.update(
+            finished_utc=datetime.now(UTC).isoformat(),
+            status=status,
+            figures=[f"figures/{f}" for f in figures],
+            counts={
+                "points": total,
+                "rows": len(rows),
+                "completed": sum(1 for r in rows if r["completed"]),
+                "not_completed": sum(1 for r in rows if not r["completed"]),
+                "resumed": sum(1 for r in rows if r["resumed"]),
+            },
+        )
+        _write_info(out, info)
+    return SweepOutcome(rows=rows, folder=out, status=status, signum=signum, figures=info["figures"])
+
+
+def redraw(study: Study, out) -> list[str]:
+    """Draw the study's figures again from the results table in ``out`` (after editing
+    ``outputs.figures``); returns the files written, relative to ``out``.
+
+    Raises
+    ------
+    ScenarioError
+        ``out`` holds no results table.
+    """
+    from snakectl.study.figures import write_figures
+    from snakectl.study.table import read_results
+
+    out = Path(out)
+    if not (out / "results.parquet").is_file():
+        raise ScenarioError(
+            str(out),
+            None,
+            "the folder holds no results.parquet.",
+            "give --out the folder of a study that ran.",
+        )
+    rows = read_results(out).to_pylist()
+    return [f"figures/{f}" for f in write_figures(study, rows, out / "figures")]
+
+
+__all__ = ["STUDY_FILES", "SweepOutcome", "check_folder", "redraw", "sweep"]

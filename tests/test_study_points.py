@@ -1,0 +1,219 @@
+"""A study's points: the product of its axes in a fixed order, random draws from its seed, and
+every point validated against the scenario schema before anything runs."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from snakectl.io.errors import ScenarioError
+from snakectl.study.points import load_study
+from snakectl.study.table import arrow_table, flatten, make_row
+
+from conftest import ROOT
+
+PAPER = ROOT / "scenarios" / "paper_section5.yaml"
+
+
+def study(tmp_path, text: str, name: str = "s.yaml"):
+    p = tmp_path / name
+    p.write_text(f"name: t\nbase: {PAPER}\n" + text)
+    return p
+
+
+def test_grid_zip_random_and_seeds_make_their_product_in_order(tmp_path):
+    s = load_study(
+        study(
+            tmp_path,
+            """
+grid: {controller.k_g: [1.0, 2.0], controller.tf.eps: [0.5, 1.0, 1.5]}
+zip: [{controller.k_eta: [3.0, 6.0], control_rate_hz: [500.0, 1000.0]}]
+random: {count: 2, seed: 5, keys: {"initial.g[0]": {dist: uniform, low: -1, high: 1}}}
+seeds: [4, 9]
+""",
+        )
+    )
+    assert s.swept == [
+        "controller.k_g",
+        "controller.tf.eps",
+        "controller.k_eta",
+        "control_rate_hz",
+        "initial.g[0]",
+        "seed",
+    ]
+    assert len(s.points) == 2 * 3 * 2 * 2 * 2
+    assert [p.id for p in s.points[:3]] == ["p0000", "p0001", "p0002"]
+    first, last = s.points[0].values, s.points[-1].values
+    assert (
+        first["controller.k_g"],
+        first["controller.tf.eps"],
+        first["controller.k_eta"],
+        first["seed"],
+    ) == (1.0, 0.5, 3.0, 4)
+    assert (last["controller.k_g"], last["controller.tf.eps"], last["control_rate_hz"], last["seed"]) == (
+        2.0,
+        1.5,
+        1000.0,
+        9,
+    )
+    # a zip block steps its lists together: k_eta 3 goes with 500 Hz only
+    assert {(p.values["controller.k_eta"], p.values["control_rate_hz"]) for p in s.points} == {
+        (3.0, 500.0),
+        (6.0, 1000.0),
+    }
+    # seeds are the innermost axis
+    assert [p.values["seed"] for p in s.points[:4]] == [4, 9, 4, 9]
+    assert len({p.digest for p in s.points}) == len(s.points)  # every point a different scenario
+
+
+def test_random_draws_follow_their_seed_and_their_distributions(tmp_path):
+    text = """
+random:
+  count: 400
+  seed: {seed}
+  keys:
+    controller.k_g: {{dist: log_uniform, low: 0.1, high: 10}}
+    initial.g[1]: {{dist: normal, mean: 0.5, std: 0.2}}
+    initial.g[2]: {{dist: uniform, low: -3, high: 3}}
+"""
+    a = load_study(study(tmp_path, text.format(seed=1), "a.yaml"))
+    b = load_study(study(tmp_path, text.format(seed=1), "b.yaml"))
+    c = load_study(study(tmp_path, text.format(seed=2), "c.yaml"))
+    va = [p.values for p in a.points]
+    assert va == [p.values for p in b.points]
+    assert va != [p.values for p in c.points]
+    kg = np.array([v["controller.k_g"] for v in va])
+    y = np.array([v["initial.g[1]"] for v in va])
+    th = np.array([v["initial.g[2]"] for v in va])
+    assert kg.min() >= 0.1 and kg.max() <= 10 and th.min() >= -3 and th.max() <= 3
+    # log-uniform: log10(k_g) uniform on [-1, 1], mean 0 within 4 standard errors
+    assert abs(np.log10(kg).mean()) < 4 * (2 / math.sqrt(12)) / math.sqrt(400)
+    assert abs(y.mean() - 0.5) < 4 * 0.2 / math.sqrt(400) and abs(y.std() - 0.2) < 0.03
+    # the draws land in the scenario each point runs
+    from snakectl.io.loading import load_scenario
+
+    scen = load_scenario(a.base, a.points[7].overrides)
+    assert (
+        scen.spec.initial.g[1] == va[7]["initial.g[1]"]
+        and scen.spec.controller.k_g == va[7]["controller.k_g"]
+    )
+
+
+def test_a_study_without_axes_is_one_point_of_the_base(tmp_path):
+    s = load_study(study(tmp_path, "set: {duration: 2.0}\n"))
+    assert len(s.points) == 1 and s.points[0].values == {} and s.points[0].overrides == {"duration": 2.0}
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "words"),
+    [
+        ("grid: {controller.k_g: [1.0, -2.0]}\n", "controller.k_g", "point p0001"),
+        ("grid: {controller.k_gg: [1.0]}\n", "controller.k_gg", "point p0000"),
+        ('grid: {"initial.phi[0]": [1.0]}\n', "initial.phi[0]", "not a list"),
+        (
+            'set: {initial.phi: [2.0, -2.0]}\ngrid: {"initial.phi[2]": [1.0]}\n',
+            "initial.phi[2]",
+            "does not exist",
+        ),
+        ("zip: [{controller.k_g: [1.0, 2.0], controller.k_eta: [3.0]}]\n", "zip", "different lengths"),
+        (
+            "grid: {controller.k_g: [1.0]}\nzip: [{controller.k_g: [2.0]}]\n",
+            "zip[0].controller.k_g",
+            "also swept",
+        ),
+        ("set: {seed: 3}\nseeds: 2\n", "seeds", "also fixed"),
+        (
+            "random: {count: 2, keys: {controller.k_g: {dist: gamma, low: 1}}}\n",
+            "random.keys.controller.k_g",
+            "gamma",
+        ),
+        (
+            "random: {count: 2, keys: {controller.k_g: {dist: uniform, low: 2, high: 1}}}\n",
+            "random.keys.controller.k_g",
+            "above low",
+        ),
+        (
+            "random: {count: 2, keys: {controller.k_g: {dist: log_uniform, low: 0, high: 1}}}\n",
+            "random.keys.controller.k_g.low",
+            "greater than 0",
+        ),
+        ("seeds: [1, 1]\n", "seeds", "repeat"),
+        ("grid: {controller.k_g: []}\n", "grid.controller.k_g", "at least 1"),
+        ("gird: {controller.k_g: [1.0]}\n", "gird", "not part of the study schema"),
+        ("timeout_s: -1\n", "timeout_s", "greater than 0"),
+        (
+            "grid: {controller.k_g: [1.0, 2.0]}\n"
+            "outputs: {figures: [{name: f, kind: line, x: controller.k_g, y: metrics.z_norm_maxx}]}\n",
+            "outputs.figures[0].y",
+            "not in the summary",
+        ),
+        (
+            "grid: {controller.k_g: [1.0, 2.0]}\n"
+            "outputs: {figures: [{name: f, kind: map, x: controller.k_g, y: seed,"
+            " metric: metrics.z_norm_max}]}\n",
+            "outputs.figures[0].y",
+            "swept key",
+        ),
+        (
+            "grid: {controller.k_g: [1.0, 2.0]}\n"
+            "outputs: {figures: [{name: f, kind: line, x: controller.k_g,"
+            " y: metrics.slip.friction_use_max}]}\n",
+            "outputs.figures[0].y",
+            "slip log",
+        ),
+        ("outputs: {figures: [{name: f, kind: map, x: a}]}\n", "outputs.figures[0]", "needs y and metric"),
+        (
+            "outputs: {figures: [{name: f, kind: ecdf, metrics: [metrics.z_norm_max]},"
+            " {name: f, kind: ecdf, metrics: [metrics.z_norm_max]}]}\n",
+            "outputs.figures",
+            "two figures",
+        ),
+    ],
+)
+def test_a_malformed_study_is_refused_naming_the_key(tmp_path, text, key, words):
+    with pytest.raises(ScenarioError) as err:
+        load_study(study(tmp_path, text))
+    msg = err.value.message
+    assert key in msg and words in msg and "Fix:" in msg, msg
+    assert str(tmp_path / "s.yaml") in msg or "paper_section5.yaml" in msg, msg
+
+
+def test_a_missing_base_is_named_relative_to_the_study(tmp_path):
+    p = tmp_path / "s.yaml"
+    p.write_text("name: t\nbase: nowhere.yaml\n")
+    with pytest.raises(ScenarioError) as err:
+        load_study(p)
+    assert "'base'" in err.value.message and str(tmp_path / "nowhere.yaml") in err.value.message
+
+
+def test_a_summary_flattens_to_dotted_columns_of_one_type_each():
+    summary = {
+        "completed": True,
+        "metrics": {
+            "z_norm_max": 0.5,
+            "windows": [{"t0": 0.0, "slip": {"friction_use_max": 0.4}}, {"t0": 5.0, "slip": None}],
+        },
+        "initial": {"g0": [1.0, 2.0, 3.0]},
+        "seed": 3,
+    }
+    flat = flatten(summary)
+    assert flat["metrics.windows[0].slip.friction_use_max"] == 0.4
+    assert flat["metrics.windows[1].slip"] is None
+    assert flat["initial.g0[2]"] == 3.0
+
+    class P:
+        id = "p0001"
+        values = {"seed": 3, "initial.phi": [1.0, -1.0]}
+
+    row = make_row(P, summary, wall_s=1.5, folder="points/p0001")
+    assert row["completed"] is True and row["seed"] == 3 and row["initial.phi"] == json.dumps([1.0, -1.0])
+    failed = make_row(P, None, wall_s=2.0, folder="points/p0001", stop_reason="worker_died", error="gone")
+    t = arrow_table([row, failed])
+    assert t.column("completed").to_pylist() == [True, False]
+    assert t.column("metrics.z_norm_max").to_pylist() == [0.5, None]
+    assert (
+        str(t.schema.field("seed").type) == "int64"
+        and str(t.schema.field("metrics.z_norm_max").type) == "double"
+    )
+    assert t.column("stop_reason").to_pylist() == [None, "worker_died"]
