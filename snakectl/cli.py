@@ -411,6 +411,13 @@ def _cmd_sweep(args) -> int:
             file=sys.stderr,
         )
         return signals.exit_status(outcome.signum)
+    if outcome.status == "incomplete":
+        print(
+            f"snakectl: {len(study.points) - len(outcome.rows)} point(s) have no row: the executor lost "
+            "them (see the workers' logs); --resume runs them.",
+            file=sys.stderr,
+        )
+        return EXIT_RUN_STOPPED
     return EXIT_RUN_STOPPED if failed else EXIT_OK
 
 
@@ -437,7 +444,7 @@ def _dask_executor(address: str, security_file: str | None):
         )
     try:
         return DaskExecutor(address, security)
-    except OSError as exc:
+    except Exception as exc:  # OSError, TimeoutError, or TLS refused (e.g. tls:// without certificates)
         raise ScenarioError(
             "--scheduler",
             None,

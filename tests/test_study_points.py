@@ -217,3 +217,41 @@ def test_a_summary_flattens_to_dotted_columns_of_one_type_each():
         and str(t.schema.field("metrics.z_norm_max").type) == "double"
     )
     assert t.column("stop_reason").to_pylist() == [None, "worker_died"]
+
+
+def test_a_figure_that_fails_is_reported_and_the_others_are_drawn(tmp_path, monkeypatch):
+    from snakectl.study import figures
+
+    s = load_study(
+        study(
+            tmp_path,
+            "grid: {controller.k_g: [1.0, 2.0]}\n"
+            "outputs: {figures: [{name: a, kind: line, x: controller.k_g, y: metrics.z_norm_max},"
+            " {name: b, kind: ecdf, metrics: [metrics.z_norm_max]}]}\n",
+        )
+    )
+    rows = [{"point": "p0000", "controller.k_g": 1.0, "completed": True, "metrics.z_norm_max": 0.1}]
+    rows.append({"point": "p0001", "controller.k_g": 2.0, "completed": True, "metrics.z_norm_max": 0.2})
+
+    def broken(*_):
+        raise ValueError("no")
+
+    monkeypatch.setitem(figures._DRAW, "line", broken)
+    names, errors = figures.write_figures(s, rows, tmp_path / "figs")
+    assert names == ["b.png"] and errors == {"a": "ValueError: no"}
+    assert (tmp_path / "figs" / "b.png").stat().st_size > 5000
+
+
+def test_resume_refuses_another_study_s_folder(tmp_path):
+    from snakectl.study.sweep import check_folder
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "study.json").write_text(json.dumps({"study": "other", "points": []}))
+    s = load_study(study(tmp_path, "grid: {controller.k_g: [1.0]}\n"))
+    with pytest.raises(ScenarioError) as err:
+        check_folder(out, s, resume=True)
+    assert "another study, 'other'" in err.value.message
+    with pytest.raises(ScenarioError) as err:
+        check_folder(out, s, resume=False)
+    assert "--resume" in err.value.message

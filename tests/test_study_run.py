@@ -359,3 +359,26 @@ def test_a_tls_scheduler_needs_the_study_s_certificates(tmp_path):
     rows = table(tmp_path / "b")
     assert [r["completed"] for r in rows] == [True, True]
     assert not math.isnan(rows[1]["metrics.z_norm_max"]), shown(ok)
+
+
+def test_a_worker_signalled_between_points_runs_the_next_one(tmp_path):
+    """A time limit that fires as its point ends, or a Ctrl-C between points, must neither end
+    the worker nor stop the next point."""
+    from snakectl.study.worker import PointWorker
+
+    w = PointWorker(tmp_path / "w.log")
+    try:
+        task = {
+            "base": str(PAPER),
+            "overrides": {"duration": 1.0, "outputs.figures": False},
+            "artifacts": "none",
+        }
+        first = w.call({**task, "out": str(tmp_path / "a")})
+        assert first["summary"]["completed"]
+        w.signal(signal.SIGTERM)
+        time.sleep(0.5)
+        assert w.alive()
+        second = w.call({**task, "out": str(tmp_path / "b")})
+        assert second["summary"]["completed"] and not second["timed_out"], second
+    finally:
+        w.close()

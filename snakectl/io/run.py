@@ -19,6 +19,7 @@ wrote there (:data:`RUN_FILES` and those its summary lists) are removed first, a
 from __future__ import annotations
 
 import errno
+import functools
 import hashlib
 import json
 import os
@@ -146,10 +147,24 @@ def simulate_scenario(
     return result, initial, plant, controller
 
 
+@functools.cache
+def source_digest() -> str:
+    """SHA-256 (hex, 16 digits) of every source file of the snakectl package: a run's summary
+    records it (``versions.snakectl_sources``), so that a study resumes only on results the same
+    code computed."""
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parents[1]
+    for p in sorted(root.rglob("*.py")):
+        h.update(str(p.relative_to(root)).encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def versions(*extra: str) -> dict:
     """Python's version and the installed versions of the packages a run depends on (and of
-    ``extra`` packages); None for one that is not installed."""
-    out = {"python": platform.python_version()}
+    ``extra`` packages); None for one that is not installed; ``snakectl_sources``: the digest of
+    the package's sources (:func:`source_digest`)."""
+    out = {"python": platform.python_version(), "snakectl_sources": source_digest()}
     for pkg in ("snakectl", "numpy", "numba", "scipy", "mujoco", "rerun-sdk", *extra):
         try:
             out[pkg] = metadata.version(pkg)
@@ -724,6 +739,7 @@ __all__ = [
     "run_scenario",
     "settings_digest",
     "simulate_scenario",
+    "source_digest",
     "stale_files",
     "timeseries",
     "versions",

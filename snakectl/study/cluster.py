@@ -26,6 +26,8 @@ from snakectl.study.worker import PointWorker
 _local = threading.local()
 _all: list[PointWorker] = []
 _lock = threading.Lock()
+#: The sweeps (their ids) stopped by a Ctrl-C: their points not yet started here start no run.
+_stopped: set[str] = set()
 
 
 def _worker_here() -> PointWorker:
@@ -40,14 +42,19 @@ def _worker_here() -> PointWorker:
 
 def run_on_worker(task: dict, timeout_s: float | None) -> dict:
     """The Dask task: run ``task`` in this thread's worker process (started on first use)."""
+    if task.get("sweep") in _stopped:
+        return {"summary": None, "not_started": True}
     if task.get("kind") == "warm":
         return _worker_here().call(task)
     return _worker_here().call(task, timeout_s)
 
 
-def interrupt_workers(signum: int) -> int:
-    """Send ``signum`` to every worker process of this Dask worker (Ctrl-C of the study)."""
+def interrupt_workers(signum: int, sweep: str) -> int:
+    """Ctrl-C of the study ``sweep``: its points not started here start no run, and every
+    worker process of this Dask worker gets ``signum`` (a running point stops and writes its
+    summary, which its reply brings back)."""
     with _lock:
+        _stopped.add(sweep)
         alive = [w for w in _all if w.alive()]
     for w in alive:
         w.signal(signum)
@@ -73,7 +80,15 @@ def load_security(path: str | None):
     from snakectl.io.loading import read_mapping
 
     if path is None:
-        return Security()
+        try:
+            return Security()
+        except Exception as exc:  # Dask's own configuration names files that are not there, ...
+            raise ScenarioError(
+                "--security",
+                None,
+                f"Dask's TLS configuration cannot be used ({exc}).",
+                "give --security FILE, or correct distributed.comm.tls in ~/.config/dask/.",
+            ) from None
     p, _, data = read_mapping(path, "a YAML file with tls_ca_file, tls_client_cert, tls_client_key")
     unknown = sorted(set(data) - set(SECURITY_KEYS))
     if unknown:
@@ -96,7 +111,15 @@ def load_security(path: str | None):
                 )
             v = str(f)
         kwargs[k] = v
-    return Security(**kwargs)
+    try:
+        return Security(**kwargs)
+    except Exception as exc:
+        raise ScenarioError(
+            str(p),
+            None,
+            f"Dask refuses these TLS settings ({exc}).",
+            "correct the values (studies/README.md).",
+        ) from None
 
 
 class DaskExecutor(Executor):
@@ -118,6 +141,7 @@ class DaskExecutor(Executor):
         self.address = address
         self.client = Client(address, security=security, timeout="20s", set_as_default=False)
         self._futures: list = []
+        self._by_key: dict = {}
 
     def describe(self) -> dict:
         workers = self.client.scheduler_info().get("workers", {})
@@ -125,13 +149,13 @@ class DaskExecutor(Executor):
 
     def interrupt(self, signum: int) -> None:
         super().interrupt(signum)
-        for f in list(self._futures):
-            if not f.done():
-                f.cancel()
+        sweeps = {t.get("sweep") for t in self._by_key.values()}
         try:
-            self.client.run(interrupt_workers, int(signum))
+            for sweep in sweeps:
+                self.client.run(interrupt_workers, int(signum), sweep)
         except Exception:  # a cluster that is going away: its points end with it
-            pass
+            for f in list(self._futures):
+                f.cancel()
 
     def start(self, tasks, warm_tasks, timeout_s):
         self._spawn(self._stream, tasks, warm_tasks, timeout_s)
@@ -158,7 +182,7 @@ class DaskExecutor(Executor):
                     run_on_worker, w, None, workers=[addr], allow_other_workers=False, pure=False
                 )
                 f.result()
-        by_key = {}
+        by_key = self._by_key
         for t in tasks:
             if self._signum is not None:
                 break
@@ -185,7 +209,8 @@ class DaskExecutor(Executor):
                         "error": f"{type(exc).__name__}: {exc}",
                     }
             given.add(task["point"])
-            self._done.put((task, reply))
+            if not reply.get("not_started"):
+                self._done.put((task, reply))
 
     def close(self) -> None:
         super().close()

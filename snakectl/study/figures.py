@@ -36,6 +36,10 @@ def _expand(column: str, n_windows: int) -> list[str]:
     return [column]
 
 
+def _fmt(v) -> str:
+    return f"{v:g}" if isinstance(v, int | float) and not isinstance(v, bool) else str(v)
+
+
 def _num(v) -> float:
     if v is None or isinstance(v, bool | str):
         return math.nan
@@ -99,10 +103,7 @@ def _line(study, rows, fig_spec, path: Path) -> None:
             vs = np.array([_num(r.get(y)) for r in members])
             ok = np.array([bool(r.get("completed")) for r in members])
             color = cmap(gi / max(1, len(groups) - 1)) if len(groups) > 10 else cmap(gi % 10)
-            label = ", ".join(
-                f"{k} = {v:g}" if isinstance(v, int | float) else f"{k} = {v}"
-                for k, v in zip(by, g, strict=True)
-            )
+            label = ", ".join(f"{k} = {_fmt(v)}" for k, v in zip(by, g, strict=True))
             # the line joins the runs that completed; a run that stopped is a hollow marker
             ax.plot(xs[ok], vs[ok], "-o", color=color, lw=1.2, ms=5, label=label or None)
             ax.plot(xs[~ok], vs[~ok], "o", mfc="none", mec=color, ms=7)
@@ -111,7 +112,7 @@ def _line(study, rows, fig_spec, path: Path) -> None:
             if tags and len(rows) <= 40:
                 for r, xv, yv in zip(members, xs, vs, strict=True):
                     if r.get("completed") and np.isfinite(xv) and np.isfinite(yv):
-                        text = ", ".join(f"{_label(k).split('.')[-1]} {r.get(k):g}" for k in tags)
+                        text = ", ".join(f"{_label(k).split('.')[-1]} {_fmt(r.get(k))}" for k in tags)
                         ax.annotate(
                             text, (xv, yv), textcoords="offset points", xytext=(4, 3), fontsize=6, color=color
                         )
@@ -230,8 +231,8 @@ def _map(study, rows, fig_spec, path: Path) -> None:
                 ax.text(j, i, text, ha="center", va="center", fontsize=7, color="white" if dark else "0.1")
         if fig_spec.criterion is not None:
             _criterion_outline(ax, z, [[cells.get((xv, yv)) for xv in xs] for yv in ys], fig_spec.criterion)
-        ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, int | float) else str(v) for v in xs])
-        ax.set_yticks(range(len(ys)), [f"{v:g}" if isinstance(v, int | float) else str(v) for v in ys])
+        ax.set_xticks(range(len(xs)), [_fmt(v) for v in xs])
+        ax.set_yticks(range(len(ys)), [_fmt(v) for v in ys])
         ax.set_xlabel(_label(fig_spec.x))
         ax.set_ylabel(_label(fig_spec.y))
         ax.set_title(_window_title(rows, m) if len(metrics) > 1 else _label(m), fontsize=9)
@@ -296,18 +297,32 @@ def _distribution(study, rows, fig_spec, path: Path) -> None:
 _DRAW = {"line": _line, "map": _map, "histogram": _distribution, "ecdf": _distribution}
 
 
-def write_figures(study, rows: list[dict], folder: Path) -> list[str]:
-    """Draw every figure of ``study.spec.outputs.figures`` from the rows; returns the file names."""
+def write_figures(study, rows: list[dict], folder: Path) -> tuple[list[str], dict[str, str]]:
+    """Draw every figure of ``study.spec.outputs.figures`` from the rows.
+
+    Returns
+    -------
+    names : list of str
+        The files written.
+    errors : dict
+        Figure name to the error that kept it from being drawn (the study's table stands
+        without it).
+    """
     if not study.spec.outputs.figures or not rows:
-        return []
+        return [], {}
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    out = []
+    out, errors = [], {}
     for f in study.spec.outputs.figures:
         path = folder / f"{f.name}.png"
-        _DRAW[f.kind](study, rows, f, path)
+        try:
+            _DRAW[f.kind](study, rows, f, path)
+        except Exception as exc:  # a figure is a view of the table: its failure must not lose the study
+            plt.close("all")
+            errors[f.name] = f"{type(exc).__name__}: {exc}"
+            continue
         out.append(path.name)
-    return out
+    return out, errors
 
 
 __all__ = ["write_figures"]

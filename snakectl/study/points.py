@@ -88,8 +88,8 @@ def _loc(loc) -> str:
     for p in loc:
         if isinstance(p, int):
             parts.append(f"[{p}]")
-        elif str(p) in _DIST_TAGS or "[" in str(p) or "'" in str(p):
-            continue  # a union's tag or a validator's name, not a key
+        elif str(p) in _DIST_TAGS or str(p).startswith("function-") or "'" in str(p):
+            continue  # a union's tag or a validator's name, not a key (a key may hold [i])
         else:
             parts.append(("." if parts else "") + str(p))
     return "".join(parts) or None

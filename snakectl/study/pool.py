@@ -15,6 +15,7 @@ import queue
 import threading
 from pathlib import Path
 
+from snakectl.core import signals
 from snakectl.study.worker import PointWorker, warm
 
 
@@ -97,11 +98,15 @@ class LocalPool(Executor):
     def start(self, tasks, warm_tasks, timeout_s):
         # the kernels are built here, in this process, before any worker starts: the workers then
         # import in parallel and load them from the cache (no two processes compile into one cache)
+        n0 = len(signals.received())
         for w in warm_tasks:
             try:
                 warm(w)
             except Exception:  # the point fails the same way in its worker, and its row says why
                 pass
+            got = signals.received()[n0:]
+            if got:  # the short run caught the signal and ended: the study stops before any point
+                raise signals.Signalled(got[0])
         todo: queue.Queue = queue.Queue()
         for t in tasks:
             todo.put(t)
@@ -116,16 +121,23 @@ class LocalPool(Executor):
                     task = todo.get_nowait()
                 except queue.Empty:
                     return
-                if not worker.alive():  # killed, or ended after its last reply: a new one
+                try:
+                    if not worker.alive():  # killed, or ended after its last reply: a new one
+                        worker.close()
+                        worker = self._new_worker()
+                    reply = worker.call(task, timeout_s, stop=self.stopping)
+                except Exception as exc:  # the worker could not be started or answered nonsense
+                    reply = {
+                        "summary": None,
+                        "stop_reason": "failed",
+                        "error": f"{type(exc).__name__}: {exc}",
+                    }
                     worker.close()
                     worker = self._new_worker()
-                self._done.put((task, worker.call(task, timeout_s, stop=self.stopping)))
+                if not reply.get("not_started"):
+                    self._done.put((task, reply))
         finally:
             worker.close()
-
-    def finished(self) -> bool:
-        # a thread may add another before it ends: look at the list after the queue
-        return self._done.empty() and not any(th.is_alive() for th in list(self._threads))
 
 
 __all__ = ["Executor", "LocalPool"]

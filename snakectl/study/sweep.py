@@ -19,7 +19,7 @@ from pathlib import Path
 
 from snakectl.core import signals
 from snakectl.io.errors import ScenarioError
-from snakectl.io.run import versions
+from snakectl.io.run import source_digest, versions
 from snakectl.study.points import Point, Study
 from snakectl.study.table import FILES, ResultsTable, make_row
 
@@ -37,7 +37,8 @@ class SweepOutcome:
         One per point, in the study's order (as in ``results.parquet``).
     folder : Path
     status : str
-        ``completed`` (every point ran, whatever its result), ``interrupted`` or ``terminated``.
+        ``completed`` (every point ran, whatever its result), ``interrupted`` or ``terminated``
+        (a signal stopped the study), or ``incomplete`` (points without a row: an executor failed).
     signum : int or None
         The signal that stopped the study.
     figures : list of str
@@ -84,6 +85,13 @@ def check_folder(out: Path, study: Study, resume: bool) -> None:
             f"({', '.join(entries[:3])}...).",
             "give --out a new or empty folder.",
         )
+    if resume and info["study"] != study.name:
+        raise ScenarioError(
+            str(out),
+            None,
+            f"the folder holds the results of another study, {info['study']!r}, not {study.name!r}.",
+            "give --out this study's own folder (default runs/study-NAME), or a new one.",
+        )
     if not resume:
         raise ScenarioError(
             str(out),
@@ -101,15 +109,21 @@ def _done_before(folder: Path, point: Point) -> dict | None:
         s = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    if isinstance(s, dict) and s.get("completed") is True and s.get("settings_sha256") == point.digest:
+    if (
+        isinstance(s, dict)
+        and s.get("completed") is True
+        and s.get("settings_sha256") == point.digest
+        and (s.get("versions") or {}).get("snakectl_sources") == source_digest()
+    ):
         return s
     return None
 
 
-def _task(study: Study, point: Point, out: Path, kind: str = "run") -> dict:
+def _task(study: Study, point: Point, out: Path, sweep_id: str, kind: str = "run") -> dict:
     rec = study.spec.outputs.recordings
     return {
         "kind": kind,
+        "sweep": sweep_id,
         "point": point.id,
         "nonce": uuid.uuid4().hex[:8],
         "base": str(study.base),
@@ -119,19 +133,19 @@ def _task(study: Study, point: Point, out: Path, kind: str = "run") -> dict:
     }
 
 
-def _warm_tasks(study: Study, points: list[Point], out: Path) -> list[dict]:
+def _warm_tasks(study: Study, points: list[Point], out: Path, sweep_id: str) -> list[dict]:
     """One short run per kind of point (plant, controller, control mode) to build the kernels."""
     seen: dict[str, Point] = {}
     for p in points:
         seen.setdefault(p.kind, p)
-    return [_task(study, p, out, kind="warm") for p in seen.values()]
+    return [_task(study, p, out, sweep_id, kind="warm") for p in seen.values()]
 
 
 def _row(point: Point, reply: dict, wall_s: float, timeout_s) -> dict:
     s = reply.get("summary")
     stop_reason = reply.get("stop_reason")
     message = reply.get("error")
-    if reply.get("timed_out"):
+    if reply.get("timed_out") and not (s or {}).get("completed"):  # not one that ended as time ran out
         stop_reason = "timeout"
         got = (s or {}).get("stop_message")
         message = (
@@ -168,8 +182,9 @@ def sweep(study: Study, out, executor, resume: bool = False, on_row=None) -> Swe
     executor : Executor
         :class:`~snakectl.study.pool.LocalPool` or :class:`~snakectl.study.cluster.DaskExecutor`.
     resume : bool
-        Keep the points whose folder holds a completed summary of the same resolved scenario
-        (their rows say ``resumed: true``); run the others.
+        Keep the points whose folder holds a completed summary of the same resolved scenario,
+        run by the same sources of snakectl (their rows say ``resumed: true``); run the others,
+        those that did not complete included.
     on_row : callable, optional
         ``on_row(row, done, total)`` as each point finishes (progress).
 
@@ -183,7 +198,15 @@ def sweep(study: Study, out, executor, resume: bool = False, on_row=None) -> Swe
 
     out = Path(out)
     check_folder(out, study, resume)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ScenarioError(
+            str(out),
+            None,
+            f"the study's folder cannot be created ({exc.strerror}).",
+            "give --out a writable folder path.",
+        ) from None
     started = datetime.now(UTC)
     info = {
         "study": study.name,
@@ -233,28 +256,31 @@ def sweep(study: Study, out, executor, resume: bool = False, on_row=None) -> Swe
     if on_row is not None:
         on_row(None, len(table.rows), total)
     timeout_s = study.spec.timeout_s
-    tasks = [_task(study, p, out) for p in pending]
+    sweep_id = uuid.uuid4().hex
+    tasks = [_task(study, p, out, sweep_id) for p in pending]
     t_start = time.perf_counter()
     signum = None
     n0 = len(signals.received())
     try:
-        executor.start(tasks, _warm_tasks(study, pending, out), timeout_s)
+        executor.start(tasks, _warm_tasks(study, pending, out, sweep_id), timeout_s)
     except KeyboardInterrupt:  # while the kernels were built: no point had started
         got = signals.received()[n0:]
         signum = got[0] if got else signal.SIGINT
         executor.interrupt(signum)
     while True:
         try:
-            item = executor.poll()
-            if item is None:
+            row = None
+            with signals.atomic():  # a reply taken is a row written; a signal waits for both
+                item = executor.poll()
+                if item is not None:
+                    task, reply = item
+                    p = by_id[task["point"]]
+                    row = _row(p, reply, reply.get("wall_s", time.perf_counter() - t_start), timeout_s)
+                    table.add(row)
+            if row is None:
                 if executor.finished():
                     break
                 continue
-            task, reply = item
-            with signals.atomic():  # a row is written whole; a signal then stops the study
-                p = by_id[task["point"]]
-                row = _row(p, reply, reply.get("wall_s", time.perf_counter() - t_start), timeout_s)
-                table.add(row)
             if on_row is not None:
                 on_row(row, len(table.rows), total)
         except KeyboardInterrupt:
@@ -268,12 +294,15 @@ def sweep(study: Study, out, executor, resume: bool = False, on_row=None) -> Swe
     with signals.deferred():
         rows = table.sorted_rows()
         table.write()
-        figures = write_figures(study, rows, out / "figures")
+        figures, figure_errors = write_figures(study, rows, out / "figures")
         status = "completed" if signum is None else signals.STOP_SIGNALS.get(signum, "interrupted")
+        if status == "completed" and len(rows) < total:  # an executor lost points: say so, never "completed"
+            status = "incomplete"
         info.update(
             finished_utc=datetime.now(UTC).isoformat(),
             status=status,
             figures=[f"figures/{f}" for f in figures],
+            figures_failed=figure_errors,
             counts={
                 "points": total,
                 "rows": len(rows),
@@ -307,7 +336,10 @@ def redraw(study: Study, out) -> list[str]:
             "give --out the folder of a study that ran.",
         )
     rows = read_results(out).to_pylist()
-    return [f"figures/{f}" for f in write_figures(study, rows, out / "figures")]
+    names, errors = write_figures(study, rows, out / "figures")
+    for name, err in errors.items():
+        print(f"snakectl: the figure {name} could not be drawn: {err}", file=sys.stderr)
+    return [f"figures/{f}" for f in names]
 
 
 __all__ = ["STUDY_FILES", "SweepOutcome", "check_folder", "redraw", "sweep"]

@@ -3,12 +3,15 @@
 Every row is appended to ``results.jsonl`` (flushed and synced) the moment its point ends, and
 ``results.parquet`` and ``results.csv`` are then rewritten whole (to a temporary file, then
 renamed): a crash or a Ctrl-C leaves both tables valid and holding every point already done.
+Past :data:`EVERY_ROW` rows the two tables are rewritten at most every :data:`MIN_INTERVAL_S`
+(a rewrite grows with the table; the journal still has every row at once), and always at the end.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import time
 from pathlib import Path
 
 import pyarrow as pa
@@ -21,6 +24,10 @@ import pyarrow.parquet as pq
 #: sweep (``--resume``), and the error of a point that produced no summary.
 ROW_COLUMNS = ("point", "completed", "stop_reason", "stop_message", "wall_s", "folder", "resumed", "error")
 FILES = ("results.jsonl", "results.parquet", "results.csv")
+#: Up to this many rows, both tables are rewritten after every row.
+EVERY_ROW = 1000
+#: Beyond it, at most one rewrite per this many seconds.
+MIN_INTERVAL_S = 10.0
 
 
 def flatten(value, prefix: str = "") -> dict:
@@ -115,6 +122,7 @@ class ResultsTable:
         self.folder = Path(folder)
         self._rank = {pid: i for i, pid in enumerate(order)}
         self.rows: dict[str, dict] = {}
+        self._written = 0.0
         self._journal = open(self.folder / "results.jsonl", "w", encoding="utf-8")
 
     def add(self, row: dict) -> None:
@@ -123,13 +131,15 @@ class ResultsTable:
         self._journal.write(json.dumps(row, allow_nan=False) + "\n")
         self._journal.flush()
         os.fsync(self._journal.fileno())
-        self.write()
+        if len(self.rows) <= EVERY_ROW or time.monotonic() - self._written >= MIN_INTERVAL_S:
+            self.write()
 
     def sorted_rows(self) -> list[dict]:
         return sorted(self.rows.values(), key=lambda r: self._rank.get(r["point"], len(self._rank)))
 
     def write(self) -> None:
         """Rewrite ``results.parquet`` and ``results.csv`` (each replaced whole, never half-written)."""
+        self._written = time.monotonic()
         table = arrow_table(self.sorted_rows())
         for name, write in (("results.parquet", pq.write_table), ("results.csv", pacsv.write_csv)):
             tmp = self.folder / (name + ".tmp")
@@ -145,4 +155,14 @@ def read_results(folder) -> pa.Table:
     return pq.read_table(Path(folder) / "results.parquet")
 
 
-__all__ = ["FILES", "ROW_COLUMNS", "ResultsTable", "arrow_table", "flatten", "make_row", "read_results"]
+__all__ = [
+    "EVERY_ROW",
+    "FILES",
+    "MIN_INTERVAL_S",
+    "ROW_COLUMNS",
+    "ResultsTable",
+    "arrow_table",
+    "flatten",
+    "make_row",
+    "read_results",
+]

@@ -90,11 +90,16 @@ def warm(task: dict) -> dict:
 
     t0 = time.perf_counter()
     scen = load_scenario(task["base"], task["overrides"])
-    short = {**task["overrides"], "duration": min(scen.spec.duration, WARM_STEPS * scen.dt / scen.time_scale)}
+    short = {
+        **task["overrides"],
+        "duration": min(scen.spec.duration, WARM_STEPS * scen.dt / scen.time_scale),
+        # every control instant recorded: the short run is never too short for its record rate
+        "outputs.record_rate_hz": scen.spec.control_rate_hz,
+    }
     try:
         scen = load_scenario(task["base"], short)
-    except ScenarioError:  # too short for its record rate: the whole point, then
-        pass
+    except ScenarioError:  # the point cannot be cut short: its worker builds what it needs
+        return {"warm_s": time.perf_counter() - t0, "skipped": True}
     tmp = tempfile.mkdtemp(prefix="snakectl-warm-")
     try:
         run_scenario(scen, Path(tmp) / "run", artifacts="none")
@@ -122,21 +127,23 @@ def main() -> int:
 
     signals.install()
     threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
-    try:
-        # imported before the first task, and said so: a point's time limit counts its run, not
-        # the interpreter's start
-        import snakectl.io.loading
-        import snakectl.io.run  # noqa: F401
+    # imported before the first task, and said so: a point's time limit counts its run, not the
+    # interpreter's start
+    import snakectl.io.loading
+    import snakectl.io.run  # noqa: F401
 
-        proto.write(json.dumps({"ready": True}) + "\n")
-        for line in sys.stdin:
-            task = json.loads(line)
-            reply = _TASKS.get(task.get("kind"), run_point)(task)
-            with signals.deferred():  # the reply goes out whole
-                proto.write(json.dumps(reply) + "\n")
-    except KeyboardInterrupt:  # a signal while idle
-        return 0
-    return 0
+    proto.write(json.dumps({"ready": True}) + "\n")
+    while True:
+        # a signal between points (a time limit that fired as the point ended, a Ctrl-C) is
+        # noted and dropped: it must neither end the worker nor stop the next point
+        with signals.deferred():
+            line = sys.stdin.readline()
+        if not line:
+            return 0
+        task = json.loads(line)
+        reply = _TASKS.get(task.get("kind"), run_point)(task)
+        with signals.deferred():  # the reply goes out whole
+            proto.write(json.dumps(reply) + "\n")
 
 
 class PointWorker:
@@ -228,8 +235,10 @@ class PointWorker:
     def _call(self, task: dict, timeout_s: float | None, stop) -> dict:
         self._signalled = False
         if not self._wait_ready(stop):
-            if self.alive():  # the study stopped while the worker was starting
+            if self.alive():  # the study stopped while the worker was starting: nothing ran
                 self.proc.kill()
+                self.proc.wait()
+                return {"summary": None, "not_started": True}
             return self._died(False, timeout_s)
         try:
             self.proc.stdin.write((json.dumps(task) + "\n").encode())
@@ -276,7 +285,7 @@ class PointWorker:
             "summary": None,
             "stop_reason": "worker_died",
             "error": f"the worker process ended ({how}) while running the point; its folder keeps what "
-            "it wrote",
+            f"it wrote, and the worker's log is {self.log_path}",
             "timed_out": False,
         }
 
