@@ -315,6 +315,10 @@ class _SweepProgress:
             self.n_start = done
             if self.mode == "lines":
                 print(f"{self.name}: {total} points, {done} kept from before", file=sys.stderr, flush=True)
+            elif self.mode == "bar":  # before the first point ends (the kernels may be compiling)
+                bar = "#" * int(30 * done / max(1, total))
+                sys.stderr.write(f"\r{self.name} [{bar:<30}] {done}/{total} points, starting the workers ")
+                sys.stderr.flush()
             return
         self.failed += 0 if row["completed"] else 1
         if self.mode == "lines":
