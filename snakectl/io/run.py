@@ -44,6 +44,7 @@ from snakectl.io.budget import check_budget, record_stride
 from snakectl.io.errors import RunWriteError, ScenarioError
 from snakectl.io.recording import write_empty_recording, write_recording
 from snakectl.io.scenario import RESERVED_COLUMNS, Scenario
+from snakectl.lie.sources import source_hash
 from snakectl.plants.base import PlantError
 from snakectl.sim.result import RunResult
 from snakectl.sim.run import simulate
@@ -152,12 +153,7 @@ def source_digest() -> str:
     """SHA-256 (hex, 16 digits) of every source file of the snakectl package: a run's summary
     records it (``versions.snakectl_sources``), so that a study resumes only on results the same
     code computed."""
-    h = hashlib.sha256()
-    root = Path(__file__).resolve().parents[1]
-    for p in sorted(root.rglob("*.py")):
-        h.update(str(p.relative_to(root)).encode())
-        h.update(p.read_bytes())
-    return h.hexdigest()[:16]
+    return source_hash(layers=None)
 
 
 def versions(*extra: str) -> dict:

@@ -16,28 +16,17 @@ analysis, the I/O or the command line does not recompile anything:
 
 from __future__ import annotations
 
-import hashlib
 import os
 from pathlib import Path
 
 import numba
 
-#: The layers whose modules may define compiled kernels (and so name the cache).
-KERNEL_LAYERS = ("core", "lie", "kinematics", "control", "reference", "plants", "sim")
-
-
-def _source_hash() -> str:
-    h = hashlib.sha256()
-    root = Path(__file__).resolve().parents[1]  # the package
-    for p in sorted(q for layer in KERNEL_LAYERS for q in (root / layer).rglob("*.py")):
-        h.update(str(p.relative_to(root)).encode())
-        h.update(p.read_bytes())
-    return h.hexdigest()[:16]
+from snakectl.lie.sources import KERNEL_LAYERS, source_hash
 
 
 def _cache_dir() -> str:
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return str(Path(base) / "snakectl" / f"numba-{_source_hash()}")
+    return str(Path(base) / "snakectl" / f"numba-{source_hash()}")
 
 
 if not numba.config.CACHE_DIR:
@@ -64,4 +53,4 @@ def jit_signature(signature):
     return numba.njit(signature, cache=True, nogil=True, fastmath=False, error_model="numpy")
 
 
-__all__ = ["jit", "jit_inline", "jit_signature"]
+__all__ = ["KERNEL_LAYERS", "jit", "jit_inline", "jit_signature"]

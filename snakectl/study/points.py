@@ -7,6 +7,7 @@ import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 from pydantic import ValidationError
@@ -17,6 +18,7 @@ from snakectl.io.loading import load_scenario, read_mapping
 from snakectl.io.run import settings_digest
 from snakectl.io.scenario import Scenario
 from snakectl.study.spec import MAX_POINTS, LogUniformSpec, NormalSpec, StudySpec, UniformSpec
+from snakectl.study.table import ROW_COLUMNS
 
 _EXAMPLE = "studies/tf_size.yaml"
 _DIST_TAGS = {"uniform", "log_uniform", "normal"}
@@ -163,12 +165,8 @@ def column_problem(study: Study, column: str) -> str | None:
     A swept key, a row column (``completed``, ``wall_s``, ...), or a summary value by its dotted
     path; ``metrics.windows[*]`` or ``[i]`` names a reference row's value.
     """
-    from snakectl.study.table import ROW_COLUMNS
-
     if column in study.swept or column in ROW_COLUMNS:
         return None
-    from types import SimpleNamespace
-
     window = None
     metric = column
     if column.startswith("metrics.windows["):

@@ -129,7 +129,7 @@ def _task(study: Study, point: Point, out: Path, sweep_id: str, kind: str = "run
         "base": str(study.base),
         "overrides": point.overrides,
         "out": str((out / "points" / point.id).resolve()),
-        "artifacts": {"none": "none", "failed": "failed", "all": "all"}[rec],
+        "artifacts": rec,  # the same three words as run_scenario's
     }
 
 

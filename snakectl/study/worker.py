@@ -168,7 +168,6 @@ class PointWorker:
             env={**os.environ, "PYTHONUNBUFFERED": "1"},
         )
         self._buf = b""
-        self._signalled = False
         self._ready = False
 
     def alive(self) -> bool:
@@ -178,7 +177,6 @@ class PointWorker:
         """Send a signal to the worker (a running point then stops and writes its summary)."""
         if self.alive():
             self.proc.send_signal(signum)
-            self._signalled = True
 
     def _read_line(self, timeout: float) -> bytes | None:
         end = time.monotonic() + timeout
@@ -233,7 +231,6 @@ class PointWorker:
         return True
 
     def _call(self, task: dict, timeout_s: float | None, stop) -> dict:
-        self._signalled = False
         if not self._wait_ready(stop):
             if self.alive():  # the study stopped while the worker was starting: nothing ran
                 self.proc.kill()
