@@ -42,3 +42,13 @@ def rng(request) -> np.random.Generator:
 def root() -> Path:
     """The repository root."""
     return ROOT
+
+
+def random_shapes(rng, n: int, margin: float) -> np.ndarray:
+    """n random non-singular shapes (rad): |phi_i| < pi - margin and |phi1 - phi2| > margin."""
+    out = []
+    while len(out) < n:
+        p = rng.uniform(-np.pi + margin, np.pi - margin, size=2)
+        if abs(p[0] - p[1]) > margin:
+            out.append(p)
+    return np.array(out)

@@ -23,19 +23,15 @@ from snakectl.kinematics.snake import (
 )
 from snakectl.lie.se2 import X
 
+from conftest import random_shapes
+
 GAMMA = math.pi / 3
 N_SAMPLES = 50
 FD_H = 1e-6
 
 
 def _phis(rng, n=N_SAMPLES, margin=0.1):
-    """Random non-singular shapes: |phi_i| < pi - margin and |phi1 - phi2| > margin."""
-    out = []
-    while len(out) < n:
-        p = rng.uniform(-math.pi + margin, math.pi - margin, size=2)
-        if abs(p[0] - p[1]) > margin:
-            out.append(p)
-    return np.array(out)
+    return random_shapes(rng, n, margin)
 
 
 def _poses(rng, n=N_SAMPLES):

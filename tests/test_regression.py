@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import llvmlite.binding as llvm
 import numpy as np
 import pytest
 import rerun.chunk as rrc
@@ -19,13 +20,20 @@ from conftest import RERUN, RERUN_ENV, ROOT, SCENARIOS
 
 ENV = RERUN_ENV
 #: Per scenario, the summary's numbers (completed, stop, initial state, metrics, margins);
-#: refactors must keep them bit for bit. (Recorded on x86_64 with the pinned kernels; a
-#: deliberate change of behaviour records them again and says why. Last recorded when the
-#: metrics began to be folded in chunk by chunk: the decay rates and the rate-tracking RMS moved
-#: by rounding, <= 1e-14 relative, and a run stopped on a near-singular shape now includes the
-#: sample the stop was detected on; every other number is unchanged. Then extended, every earlier
-#: number unchanged bit for bit, by the slip of each window of the MuJoCo runs.)
-BASELINE = json.loads((Path(__file__).with_name("data") / "scenario_metrics.json").read_text())
+#: refactors must keep them bit for bit on the CPU model they were recorded on. A deliberate
+#: change of behaviour records them again and says why. History: recorded when the metrics
+#: began to be folded in chunk by chunk (the decay rates and the rate-tracking RMS moved by
+#: rounding, <= 1e-14 relative; a run stopped on a near-singular shape now includes the sample
+#: the stop was detected on); extended, every earlier number unchanged, by the slip of each
+#: window of the MuJoCo runs; recorded again on an AMD znver3, where the code before the
+#: perturbations gave the same numbers as after, bit for bit, and the robust_* scenarios added.
+_RECORD = json.loads((Path(__file__).with_name("data") / "scenario_metrics.json").read_text())
+BASELINE = _RECORD["scenarios"]
+#: numba compiles the kernels for the host CPU (its vector width and FMA decide the last bits), so
+#: the numbers are bit for bit those of the CPU model they were recorded on: on another, the
+#: comparison is skipped (the expect: bounds still hold the results).
+RECORDED_CPU = _RECORD["recorded_on"]["cpu"]
+HOST_CPU = llvm.get_host_cpu_name()
 BASELINE_KEYS = ("completed", "stop_reason", "duration_s", "initial", "metrics", "transversality_along_run")
 
 
@@ -67,10 +75,12 @@ def test_scenario_meets_its_expectations_and_its_baseline(path, tmp_path):
     outcome = run_scenario(scen, tmp_path / "run")
     bad = check_expectations(outcome.summary, scen.spec.expect)
     assert not bad, "\n".join(f"{v.where} {v.message}" for v in bad)
+    verify(tmp_path / "run" / "recording.rrd")
+    if HOST_CPU != RECORDED_CPU:
+        pytest.skip(f"baseline recorded on {RECORDED_CPU}, this CPU is {HOST_CPU}: bounds checked only")
     now = json.loads(json.dumps({k: outcome.summary[k] for k in BASELINE_KEYS}))
     diff = _diff(BASELINE[scen.spec.name], now)
     assert diff is None, f"{path.name} no longer gives its baseline numbers: {diff}"
-    verify(tmp_path / "run" / "recording.rrd")
 
 
 def test_the_baseline_comparison_sees_a_change_in_the_last_digit():

@@ -129,7 +129,19 @@ def test_a_run_whose_controller_diverges_ends_with_a_summary(tmp_path):
     assert (tmp_path / "run" / "summary.json").is_file() and not (tmp_path / "run" / "recording.rrd").exists()
     ts = np.load(tmp_path / "run" / "timeseries.npz")
     sig = ts["sigma_min_H"]
-    assert np.isfinite(sig[:10]).all() and np.isnan(sig).any()
+    # where the divergence first shows among the recorded samples depends on the CPU's last bits
+    # (on some, alpha overflows; on others the commands do first): the margins are NaN exactly
+    # where alpha is not finite, and the same rows forced non-finite give NaN there and nothing else
+    bad = ~np.isfinite(ts["alpha"]).all(axis=1)
+    assert np.isfinite(sig[:10]).all()
+    np.testing.assert_array_equal(np.isnan(sig), bad)
+    alpha = ts["alpha"][:20].copy()
+    alpha[5] = np.inf
+    alpha[7, 3] = np.nan
+    forced = scen.build_controller().series({"alpha": alpha}, ts["eta_r"][:20])["sigma_min_H"]
+    assert np.isnan(forced[[5, 7]]).all()
+    keep = np.setdiff1d(np.arange(20), [5, 7])
+    np.testing.assert_array_equal(forced[keep], sig[keep])
 
 
 def test_artifacts_failed_records_only_a_run_that_did_not_complete(tmp_path):

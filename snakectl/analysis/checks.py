@@ -75,6 +75,10 @@ METRICS = (
     "phi_dot_abs_max_rad_s",
 )
 Z_METRICS = ("z_norm_max", "z_norm_final")
+#: The metrics of a run whose commands pass through a perturbation channel (what the actuators
+#: held), and those of a run with pushes (recovery of ||z||: :class:`.metrics.OnlineMetrics`).
+APPLIED_METRICS = ("phi_dot_applied_abs_max_rad_s", "phi_dot_applied_slew_max_rad_s2")
+PUSH_METRICS = ("push_recovery_s_max", "push_z_peak_max")
 #: The metrics of a window (``window:``), those that need z, and those of a breakpoint (all need z).
 WINDOW_METRICS = ("t0", "t1", "position_error_max_m")
 Z_WINDOW_METRICS = ("z_norm_max", "z_norm_final", "z_decay_rate")
@@ -108,7 +112,9 @@ SLIP_KEYS = (
 )
 
 
-def expect_problem(e, *, has_z: bool, has_slip: bool, n_windows: int) -> tuple[str, str, str] | None:
+def expect_problem(
+    e, *, has_z: bool, has_slip: bool, n_windows: int, has_applied: bool = False, has_pushes: bool = False
+) -> tuple[str, str, str] | None:
     """Why a bound cannot be checked against the runs of its scenario, or None.
 
     Parameters
@@ -121,6 +127,10 @@ def expect_problem(e, *, has_z: bool, has_slip: bool, n_windows: int) -> tuple[s
     n_windows : int
         Rows of the reference table (windows; breakpoints are one fewer). A run that ends
         before a row has no window for it, which ``check`` reports as a violation.
+    has_applied : bool
+        The run has a perturbation channel (:data:`APPLIED_METRICS` exist).
+    has_pushes : bool
+        The run has pushes (:data:`PUSH_METRICS` exist; they need z too).
 
     Returns
     -------
@@ -189,7 +199,13 @@ def expect_problem(e, *, has_z: bool, has_slip: bool, n_windows: int) -> tuple[s
     if parts[0] in OPEN_BLOCKS and len(parts) > 1:
         return None
     inner = parts[1:] if parts[0] == "metrics" else parts
-    known = METRICS + (Z_METRICS if has_z else ()) + (("slip",) if has_slip else ())
+    known = (
+        METRICS
+        + (Z_METRICS if has_z else ())
+        + (("slip",) if has_slip else ())
+        + (APPLIED_METRICS if has_applied else ())
+        + (PUSH_METRICS if has_pushes and has_z else ())
+    )
     head = inner[0] if inner else ""
     fix = (
         f"name a summary key ({', '.join(SUMMARY_PATHS[None][-3:])}, ...) or a metric ({', '.join(known)}); "
@@ -197,6 +213,10 @@ def expect_problem(e, *, has_z: bool, has_slip: bool, n_windows: int) -> tuple[s
     )
     if head in Z_METRICS and not has_z:
         return "metric", f"'{e.metric}' needs an error z, and this controller has none.", fix
+    if head in APPLIED_METRICS and not has_applied:
+        return "metric", f"'{e.metric}' needs a perturbations block that acts on the commands.", fix
+    if head in PUSH_METRICS and not (has_pushes and has_z):
+        return "metric", f"'{e.metric}' needs perturbations.pushes and a controller with an error z.", fix
     if head == "slip" and not has_slip:
         return "metric", f"'{e.metric}' needs a slip log, and this plant keeps none.", fix
     if head not in known:
@@ -261,9 +281,11 @@ def check_expectations(summary: dict, expect) -> list[Violation]:
 
 
 __all__ = [
+    "APPLIED_METRICS",
     "BREAKPOINT_METRICS",
     "METRICS",
     "OPEN_BLOCKS",
+    "PUSH_METRICS",
     "SLIP_KEYS",
     "SUMMARY_PATHS",
     "WINDOW_METRICS",

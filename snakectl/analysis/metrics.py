@@ -143,6 +143,45 @@ class _Window:
         }
 
 
+class _PushWatch:
+    """Recovery from one push acting over the control instants ``[t0, t1)``: ||z|| at the last
+    instant before it, its peak from t0 on, and how long after t1 it takes to return to (at or
+    below) that value; watched until ``t_next`` (the next push's start), after which a push that
+    has not recovered stays unrecovered (``recovery_s`` None)."""
+
+    def __init__(self, t0: float, t1: float, t_next: float = np.inf):
+        self.t0, self.t1, self.t_next = t0, t1, t_next
+        self.z_before = None
+        self.z_peak = None
+        self.t_recovered = None
+
+    def add(self, t, zn) -> None:
+        if self.t_recovered is not None:
+            return
+        before = (t < self.t0 - 1e-12) & np.isfinite(zn)
+        if np.any(before):
+            self.z_before = float(zn[before][-1])
+        after = (t >= self.t0 - 1e-12) & (t < self.t_next - 1e-12) & np.isfinite(zn)
+        if not np.any(after) or self.z_before is None:
+            return
+        ta, za = t[after], zn[after]
+        back = np.flatnonzero((ta >= self.t1 - 1e-12) & (za <= self.z_before))
+        upto = za if back.size == 0 else za[: back[0] + 1]
+        peak = float(upto.max())
+        self.z_peak = peak if self.z_peak is None else max(self.z_peak, peak)
+        if back.size:
+            self.t_recovered = float(ta[back[0]])
+
+    def summary(self) -> dict:
+        return {
+            "t_start_s": self.t0,
+            "t_end_s": self.t1,
+            "z_before": self.z_before,
+            "z_peak": self.z_peak,
+            "recovery_s": None if self.t_recovered is None else self.t_recovered - self.t1,
+        }
+
+
 class OnlineMetrics:
     """The ``metrics`` block of ``summary.json``, folded in chunk by chunk.
 
@@ -160,13 +199,24 @@ class OnlineMetrics:
     ctrl_limit : float, optional
         The joint-rate command limit of a physical plant, rad/s: also gather the command
         statistics of its ``metrics.slip.actuators`` block (:meth:`command_stats`).
+    dt : float, optional
+        Control period, s: the applied rates' slew is their change per period divided by it (else by
+        the samples' time differences).
+    pushes : sequence of (t0, t1), optional
+        The control instants ``[t0, t1)`` (s) each push acts on: the ``pushes`` block (per push
+        ``z_before``, ``z_peak``, ``recovery_s``: from t1 until ||z|| is back at or below
+        ``z_before``, None if it is not before the next push or the run's end),
+        ``push_recovery_s_max`` (None if any did not recover) and ``push_z_peak_max``.
     """
 
     #: Samples kept before a row boundary for its typical per-sample change of z.
     _BEFORE = 51
 
-    def __init__(self, rows, ctrl_limit: float | None = None):
+    def __init__(self, rows, ctrl_limit: float | None = None, pushes=(), dt: float | None = None):
         rows = [(float(a), float(b)) for a, b in rows]
+        pushes = sorted((float(a), float(b)) for a, b in pushes)
+        nxt = [a for a, _ in pushes[1:]] + [np.inf] * bool(pushes)
+        self._pushes = [_PushWatch(a, b, c) for (a, b), c in zip(pushes, nxt, strict=True)]
         self.windows = [_Window(a, b) for a, b in rows]
         self._pending = sorted({a for a, _ in rows[1:]})  # breakpoints not reached yet
         self._jumps: list[dict] = []
@@ -185,6 +235,11 @@ class OnlineMetrics:
         self._saturated = 0
         self._rate_sq = 0.0
         self._rate_count = 0
+        self._perturbed = False
+        self._u_abs_max = 0.0
+        self._u_slew_max = 0.0
+        self._u_last = None  # (t, applied) of the previous sample, for the slew across chunks
+        self._dt = dt
 
     def __call__(self, k0: int, chunk: RunResult) -> None:
         self.add(chunk)
@@ -224,13 +279,37 @@ class OnlineMetrics:
             w.add(run.t, zn, finite, pos)
         if z is not None:
             self._breakpoints(run.t, z)
+        for p in self._pushes:
+            p.add(run.t, zn)
+        applied = run.applied  # what the actuators held: the command, unless perturbed
+        if run.perturbed is not None:
+            self._fold_applied(run.t, applied)
         if self.ctrl_limit is not None:
-            self._saturated += int(np.count_nonzero(np.any(np.abs(phid) >= self.ctrl_limit, axis=1)))
-            sq = (run.phi_dot - phid) ** 2
+            self._saturated += int(np.count_nonzero(np.any(np.abs(applied) >= self.ctrl_limit, axis=1)))
+            sq = (run.phi_dot - applied) ** 2
             ok = ~np.isnan(sq)
             self._rate_sq += float(np.sum(sq[ok]))
             self._rate_count += int(np.count_nonzero(ok))
         self._n += m
+
+    def _fold_applied(self, t, u) -> None:
+        """Extrema of the applied joint rates and of their change per second (a perturbed run)."""
+        self._perturbed = True
+        ok = np.all(np.isfinite(u), axis=1)
+        if not np.any(ok):
+            return
+        t, u = t[ok], u[ok]
+        self._u_abs_max = max(self._u_abs_max, float(np.abs(u).max()))
+        if self._u_last is not None:
+            t = np.concatenate([[self._u_last[0]], t])
+            u = np.concatenate([self._u_last[1][None, :], u])
+        if t.size > 1:
+            # per control period: the slew limit bounds |u_k - u_{k-1}| by limit x dt, and t_k - t_{k-1}
+            # read off the time axis k dt may differ from dt in the last bit
+            step = np.diff(t)[:, None] if self._dt is None else self._dt
+            rate = np.abs(np.diff(u, axis=0)) / step
+            self._u_slew_max = max(self._u_slew_max, float(rate.max()))
+        self._u_last = (float(t[-1]), u[-1].copy())
 
     def _breakpoints(self, t, z) -> None:
         k0 = self._n  # global index of t[0]
@@ -263,7 +342,7 @@ class OnlineMetrics:
         """The metrics of the samples folded in so far (the ``metrics`` block)."""
         if self._n == 0:
             raise ValueError("no sample was folded in")
-        return {
+        out = {
             "z_norm_max": self._z_max if self._has_z else None,
             "z_norm_final": self._z_final if self._has_z else None,
             "position_error_max_m": self._pos_max,
@@ -275,6 +354,16 @@ class OnlineMetrics:
             "windows": [w.summary() for w in self.windows if w.seen],
             "breakpoints": list(self._jumps) if self._has_z else [],
         }
+        if self._pushes:
+            pushes = [p.summary() for p in self._pushes]
+            out["pushes"] = pushes
+            rec = [p["recovery_s"] for p in pushes]
+            out["push_recovery_s_max"] = None if any(r is None for r in rec) else max(rec)
+            out["push_z_peak_max"] = max((p["z_peak"] or 0.0) for p in pushes)
+        if self._perturbed:  # what the actuators did, against the limits of perturbations.actuator
+            out["phi_dot_applied_abs_max_rad_s"] = self._u_abs_max
+            out["phi_dot_applied_slew_max_rad_s2"] = self._u_slew_max
+        return out
 
     def command_stats(self) -> dict:
         """The command part of a physical plant's actuator metrics: the share of control instants

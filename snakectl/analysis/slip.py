@@ -19,6 +19,28 @@ nothing reaches into the loop. Definitions (world frame, flat floor, wheel radiu
 * **replay drift**: the kinematic model (9) driven by the measured phi and phi_dot from the same
   start, integrated along the log, against the MuJoCo pose (position as % of the path length
   travelled by P_c, heading in degrees).
+
+Friction use divides by each wheel's own coefficient (``plant.wheel_friction``: drawn per wheel
+by ``perturbations.wheel_friction``, else ``plant.friction`` for all six).
+
+On the MuJoCo-only floors (:mod:`snakectl.plants.mujoco.perturbations`):
+
+* **slope**: the plant tilts gravity and keeps the floor as the world's x-y plane, so every
+  formula above is exact in the floor's frame; only the static load changes, to
+  ``m |g| cos(s) / 6`` per wheel, while the lift-off threshold stays 1 % of ``m |g| / 6``
+  (1.41 % of the load at the steepest 45 degrees: still "no load").
+* **rough floor** (height field): the formulas are those of the flat floor, so they are
+  approximations whose error grows with the terrain's local inclination alpha (of RMS about
+  ``2 pi amplitude / wavelength`` for a field of one dominant wavelength). The contact point is
+  taken below the wheel's centre (``c - r e_z``) rather than along the terrain's normal, which
+  puts ``r sin(alpha)`` of lever arm into ``v_P`` (a rolling wheel shows a slip of about
+  ``|v| (1 - cos alpha)`` plus ``r omega sin alpha`` in the up direction, which the horizontal
+  projections drop); lateral and rolling slip are measured along the horizontal axle and
+  heading; the normal load is the world-vertical part of the net contact force, and the
+  tangential force its horizontal part, so friction use mixes in ``tan(alpha)`` of the other
+  (on a bump of inclination alpha at rest it reads about ``tan(alpha) / mu`` instead of 0). A
+  wheel hanging over a hollow counts as lifted off, which it is: the three rigid segments
+  can only keep all six wheels down where the terrain lets them.
 """
 
 from __future__ import annotations
@@ -44,11 +66,12 @@ def _stats(x):
     return float(np.sqrt(np.mean(x**2))), float(np.percentile(x, 99))
 
 
-def replay(t, g0, phi, phi_dot, gamma):
+def replay(t, g0, phi, phi_dot, gamma, link_length=1.0):
     """The kinematic model (9) driven by measured phi and phi_dot, from g0.
 
-    The body velocity ``v = A_phi(phi)^-1 phi_dot`` at the log's samples is integrated by the
-    trapezoidal rule on theta and the midpoint heading on x-y.
+    The body velocity ``v = A_phi,L(phi)^-1 phi_dot`` (``A_phi,L = A_phi diag(1/L, 1)``, see
+    :mod:`snakectl.kinematics.snake`) at the log's samples is integrated by the trapezoidal rule
+    on theta and the midpoint heading on x-y.
 
     Parameters
     ----------
@@ -60,6 +83,8 @@ def replay(t, g0, phi, phi_dot, gamma):
         Measured joint angles (rad) and rates (rad/s).
     gamma : float
         gamma*, rad.
+    link_length : float
+        The snake's L, m.
 
     Returns
     -------
@@ -71,7 +96,7 @@ def replay(t, g0, phi, phi_dot, gamma):
     s2, c2 = np.sin(phi[:, 1]), np.cos(phi[:, 1])
     a00, a01, a10, a11 = s1, -1.0 - c1, -s2, 1.0 + c2
     det = a00 * a11 - a01 * a10
-    vl = (a11 * phi_dot[:, 0] - a01 * phi_dot[:, 1]) / det
+    vl = link_length * (a11 * phi_dot[:, 0] - a01 * phi_dot[:, 1]) / det
     vth = (-a10 * phi_dot[:, 0] + a00 * phi_dot[:, 1]) / det
     dt = np.diff(t)
     th = g0[2] + np.concatenate([[0.0], np.cumsum(0.5 * (vth[1:] + vth[:-1]) * dt)])
@@ -80,6 +105,14 @@ def replay(t, g0, phi, phi_dot, gamma):
     x = g0[0] + np.concatenate([[0.0], np.cumsum(vl_mid * np.cos(psi_mid) * dt)])
     y = g0[1] + np.concatenate([[0.0], np.cumsum(vl_mid * np.sin(psi_mid) * dt)])
     return np.stack([x, y, th], axis=1), np.stack([vl, vth], axis=1)
+
+
+def _per_wheel(mu) -> np.ndarray:
+    """A friction coefficient, one for all wheels or one per wheel, as an array of six."""
+    arr = np.asarray(mu, dtype=float)
+    if arr.shape not in ((), (len(WHEEL_ORDER),)):
+        raise ValueError(f"mu must be one number or one per wheel (6), got shape {arr.shape}")
+    return np.broadcast_to(arr, (len(WHEEL_ORDER),))
 
 
 def slip_series(log, layout, wheel_radius, mu):
@@ -91,8 +124,9 @@ def slip_series(log, layout, wheel_radius, mu):
     layout : the plant's slip-log layout
     wheel_radius : float
         m.
-    mu : float
-        Sliding friction coefficient of the wheel-floor contact: friction use is
+    mu : float or array_like, shape (6,)
+        Sliding friction coefficient of the wheel-floor contact, one for all wheels or one per
+        wheel (order :data:`WHEEL_ORDER`, e.g. ``plant.wheel_friction``): friction use is
         ``|F_t| / (mu F_n)``, 1 on the friction cone.
 
     Returns
@@ -110,6 +144,7 @@ def slip_series(log, layout, wheel_radius, mu):
     normal = np.empty((n, 6))
     use = np.empty((n, 6))
     found = np.empty((n, 6), dtype=bool)
+    mu = _per_wheel(mu)
     ez = np.array([0.0, 0.0, 1.0])
     for j, w in enumerate(WHEEL_ORDER):
         vc = log[:, col[f"linvel_{w}"]]
@@ -125,7 +160,7 @@ def slip_series(log, layout, wheel_radius, mu):
         fn = np.maximum(-c[:, 3], 0.0)
         ft = np.hypot(c[:, 1], c[:, 2])
         normal[:, j] = np.where(found[:, j], fn, 0.0)
-        use[:, j] = np.where(found[:, j] & (fn > 1e-9), ft / (mu * np.maximum(fn, 1e-9)), np.nan)
+        use[:, j] = np.where(found[:, j] & (fn > 1e-9), ft / (mu[j] * np.maximum(fn, 1e-9)), np.nan)
     axle = np.empty((n, 3))
     for j, s in enumerate(SEGMENT_ORDER):
         v = log[:, col[f"linvel_axle_{s}"]]
@@ -147,7 +182,7 @@ def slip_series(log, layout, wheel_radius, mu):
     }
 
 
-def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma, mu):
+def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma, mu, link_length=1.0):
     """The ``metrics.slip`` block of a physics run's summary.
 
     Parameters
@@ -161,8 +196,11 @@ def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma, mu):
         A wheel's share of the snake's weight at rest, N.
     gamma : float
         gamma*, rad.
-    mu : float
-        Sliding friction coefficient: friction use is ``|F_t| / (mu F_n)`` (1 = on the cone).
+    mu : float or array_like, shape (6,)
+        Sliding friction coefficient, one for all wheels or one per wheel: friction use is
+        ``|F_t| / (mu F_n)`` (1 = on the cone).
+    link_length : float
+        The snake's L, m (the replay's kinematic model).
 
     Returns
     -------
@@ -201,7 +239,7 @@ def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma, mu):
     g = log[:, col["g"]]
     phi = log[:, col["phi"]]
     phi_dot = log[:, col["phi_dot"]]
-    g_rep, v_model = replay(t, g[0], phi, phi_dot, gamma)
+    g_rep, v_model = replay(t, g[0], phi, phi_dot, gamma, link_length)
     dv = s["v_measured"] - v_model
     path = float(np.sum(np.linalg.norm(np.diff(g[:, :2], axis=0), axis=1)))
     dpos = np.linalg.norm(g_rep[:, :2] - g[:, :2], axis=1)
@@ -245,8 +283,8 @@ def window_slip(log, layout, wheel_radius, wheel_static_load, mu, rows) -> list[
         m.
     wheel_static_load : float
         A wheel's share of the snake's weight at rest, N (lift-off: below 1 % of it).
-    mu : float
-        Sliding friction coefficient.
+    mu : float or array_like, shape (6,)
+        Sliding friction coefficient, one for all wheels or one per wheel.
     rows : list of (float, float)
         The windows ``[t0, t1)``, s of plant time.
 
@@ -291,7 +329,8 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
     Parameters
     ----------
     plant : MujocoPlant
-        After the run (its slip log and lift-off counts).
+        After the run (its slip log and lift-off counts, its wheels' friction coefficients
+        ``wheel_friction`` and its servos' torque limit ``force_limit``).
     command_stats : dict
         The statistics of the run's joint-rate commands over every control instant
         (:meth:`snakectl.analysis.metrics.OnlineMetrics.command_stats`).
@@ -312,25 +351,26 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
     """
     log = plant.slip_log()
     spec = plant.spec
+    mu = plant.wheel_friction
     summary = slip_summary(
-        log, plant.layout, spec.wheel_radius, plant.weight_n / 6.0, plant.gamma, spec.friction
+        log, plant.layout, spec.wheel_radius, plant.weight_n / 6.0, plant.gamma, mu, spec.link_length
     )
     # lift-off from every physics step (the slip log may be sparser)
     lifted = plant.liftoff_fraction()
     for w, frac in zip(summary["wheels"], lifted, strict=True):
         summary["wheels"][w]["liftoff_fraction_every_step"] = float(frac)
     summary["liftoff_fraction_max"] = max(summary["liftoff_fraction_max"], float(lifted.max()))
-    summary["windows"] = window_slip(
-        log, plant.layout, spec.wheel_radius, plant.weight_n / 6.0, spec.friction, rows
-    )
+    summary["windows"] = window_slip(log, plant.layout, spec.wheel_radius, plant.weight_n / 6.0, mu, rows)
     force = log[:, plant.layout.columns["act_force"]]
     summary["actuators"] = {
         "command_saturated_fraction": command_stats["command_saturated_fraction"],
-        "force_saturated_fraction": float(np.mean(np.any(np.abs(force) >= 0.999 * spec.force_limit, axis=1))),
+        "force_saturated_fraction": float(
+            np.mean(np.any(np.abs(force) >= 0.999 * plant.force_limit, axis=1))
+        ),
         "force_abs_max_n_m": float(np.abs(force).max()) if force.size else None,
         "rate_tracking_error_rms_rad_s": command_stats["rate_tracking_error_rms_rad_s"],
     }
-    series = slip_series(log, plant.layout, spec.wheel_radius, spec.friction)
+    series = slip_series(log, plant.layout, spec.wheel_radius, mu)
     t = log[:, plant.layout.columns["t"]][:, 0]
     stride = max(1, round(t.size / max(1.0, duration_s * record_rate_hz)))
     sel = slice(0, None, stride)

@@ -177,6 +177,13 @@ class Controller(Protocol):
         be reused by the next call."""
         ...
 
+    def error(self, obs: Observation) -> np.ndarray | None:
+        """The tracking error z the controller would compute from ``obs`` at its current state,
+        the state unchanged (called before :meth:`command` of the same instant), or None for a
+        controller without one. A loop whose controller reads perturbed measurements evaluates
+        it on the true state: the run's metrics are the true snake's."""
+        ...
+
     def compiled(self) -> CompiledController | None:
         """The compiled form, or None for a controller that runs in Python only."""
         ...
@@ -203,6 +210,9 @@ class ControllerBase:
 
     def command(self, obs: Observation, dt: float) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
+
+    def error(self, obs: Observation) -> np.ndarray | None:
+        return None
 
     def compiled(self) -> CompiledController | None:
         return None

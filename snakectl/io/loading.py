@@ -4,6 +4,7 @@ the fix."""
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from snakectl.io.errors import ScenarioError, format_validation
 from snakectl.io.scenario import RESERVED_COLUMNS, Scenario
 from snakectl.io.schema import DEFAULT_TYPES, UNION_PATHS, models_in, scenario_model
 from snakectl.kinematics.snake import det_A_phi, near_singular
+from snakectl.sim.channel import delay_periods
 
 #: Most control instants a run may have (duration x control rate).
 MAX_STEPS = 5e7
@@ -529,7 +531,14 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
     # --set duration keeps the file valid, and check reports the windows it did not reach
     n_windows = len(scen.rows)
     for i, entry in enumerate(spec.expect):
-        found = expect_problem(entry, has_z=has_z, has_slip=has_slip, n_windows=n_windows)
+        found = expect_problem(
+            entry,
+            has_z=has_z,
+            has_slip=has_slip,
+            n_windows=n_windows,
+            has_applied=spec.control_mode == "zoh" and not spec.perturbations.channel_is_null(),
+            has_pushes=bool(spec.perturbations.pushes),
+        )
         if found is not None:
             sub, problem, fix = found
             raise ScenarioError(path, f"expect[{i}]" + (f".{sub}" if sub else ""), problem, fix)
@@ -593,16 +602,93 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             "inverted and the controller is undefined.",
             "choose joint angles in (-pi, pi) with phi1 != phi2, e.g. 'nominal'.",
         )
+    physical = check_perturbations(scen)
     # a plant may check what only it knows (MuJoCo: physics-step counts, compiling, settling)
     plant_check = getattr(spec.plant, "validation_problem", None)
+    extra = {} if physical is None else {"physical": physical, "seed": spec.seed}
     found = (
-        plant_check(scen.dt, scen.duration, scen.gamma, np.asarray(spec.initial.g, float), phi)
+        plant_check(scen.dt, scen.duration, scen.gamma, np.asarray(spec.initial.g, float), phi, **extra)
         if plant_check is not None
         else None
     )
     if found is not None:
         key, problem, fix = found
-        raise ScenarioError(path, "plant" + (f".{key}" if key else ""), problem + ".", fix)
+        # the plant places its own keys under plant; a perturbation's key is the scenario's own
+        where = key if key and key.split(".")[0] == "perturbations" else "plant" + (f".{key}" if key else "")
+        raise ScenarioError(path, where, problem + ".", fix)
+
+
+def check_perturbations(scen: Scenario):
+    """The checks of ``perturbations:`` that need the rest of the scenario; returns the physical
+    (MuJoCo-only) part for the plant's own validation, or None when it is empty."""
+    path = str(scen.path)
+    spec = scen.spec
+    p = spec.perturbations
+    if p == type(p)():
+        return None
+    if spec.control_mode != "zoh":
+        raise ScenarioError(
+            path,
+            "perturbations",
+            "perturbations act between the plant and a digital controller; a 'continuous' run has no "
+            "measurement or command to perturb.",
+            "use control_mode: zoh, or remove the perturbations block.",
+        )
+    for key in ("measurement_s", "actuation_s"):
+        value = getattr(p.delay, key)
+        if delay_periods(value, scen.dt) is None:
+            k = value / scen.dt
+            raise ScenarioError(
+                path,
+                f"perturbations.delay.{key}",
+                f"{value:g} s is {k:.4g} control periods of {scen.dt:g} s; a delay is an exact FIFO of whole "
+                "control periods.",
+                f"use a multiple of {scen.dt:g} s, e.g. {max(1, round(k)) * scen.dt:g}.",
+            )
+    mm = p.model_mismatch
+    if (mm.link_length is not None or mm.gamma is not None) and not hasattr(spec.controller, "believing"):
+        raise ScenarioError(
+            path,
+            "perturbations.model_mismatch",
+            f"the {spec.controller.type} controller has no model of the snake's geometry to get wrong.",
+            "remove model_mismatch, or use a model-based controller (type: tf).",
+        )
+    physical = p.physical()
+    if physical.is_null():
+        return None
+    if not getattr(type(spec.plant), "supports_physical_perturbations", False):
+        keys = ", ".join(p.physical_keys())
+        raise ScenarioError(
+            path,
+            "perturbations." + p.physical_keys()[0],
+            f"{keys} {'act' if len(p.physical_keys()) > 1 else 'acts'} on contact physics; the "
+            f"{spec.plant.type} plant has none.",
+            "use plant: {type: mujoco}, or remove these keys.",
+        )
+    for i, push in enumerate(p.pushes):
+        if push.t_s >= scen.duration:
+            raise ScenarioError(
+                path,
+                f"perturbations.pushes[{i}].t_s",
+                f"the push starts at t = {push.t_s:g} s, at or after the end of the run "
+                f"({scen.duration:g} s, time_scale included).",
+                "give t_s on the run's time axis, before its end.",
+            )
+    rough = p.floor.roughness if p.floor is not None else None
+    if rough is not None:
+        t = np.linspace(0.0, scen.duration, max(2, min(100_000, round(scen.duration * 10.0) + 1)))
+        xy = scen.reference().sample(t).g_r[:, :2]
+        reach = float(np.abs(np.concatenate([xy, [np.asarray(spec.initial.g[:2], float)]])).max())
+        need = reach + 2.5 * scen.link_length
+        if need > rough.extent_m:
+            raise ScenarioError(
+                path,
+                "perturbations.floor.roughness.extent_m",
+                f"the reference path reaches {reach:.3g} m from the origin; with the snake's own length the "
+                f"terrain must extend to at least {need:.3g} m, and it ends at {rough.extent_m:g} m.",
+                f"set extent_m >= {math.ceil(need)}.",
+            )
+    return physical
 
 
 __all__ = [
@@ -614,6 +700,7 @@ __all__ = [
     "MAX_STEPS",
     "CommandLineValue",
     "StrictLoader",
+    "check_perturbations",
     "check_run_name",
     "check_semantics",
     "field_annotation",

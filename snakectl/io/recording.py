@@ -9,10 +9,14 @@ length. One ``_log_*`` function per stream:
 * ``world/snake/{tail,mid,head}``: segment poses (transforms) with a capsule each, sized from
   the plant's geometry; ``world/snake/wheels``: the six wheels; ``world/snake/trail`` and
   ``world/snake/path``: the path of P_c;
+* ``world/measured``: in a perturbed run, what the controller read: the measured frame R_c
+  (axes), the measured snake as a grey polyline and its trail;
 * ``world/reference/frame`` (g_r, with axes) and ``world/reference/path``; ``world/target``:
   the TF target ``g_r f_g`` that the snake tracks (controllers with a transverse function);
 * ``plots/...``: ||z||, z_g, z_eta, position and heading errors, phi and phi_r, commanded and
-  measured joint rates, v, the transversality margins (each where the run has it), and for
+  measured joint rates, v, the transversality margins (each where the run has it; a perturbed
+  run adds the controller's own ||z|| from its measurements, the measured minus true pose and
+  shape, and the applied joint rates), and for
   MuJoCo runs the per-wheel slip, normal force and friction use.
 
 The blueprint (:func:`blueprint`) puts the 3-D view beside the plots. Recording properties carry
@@ -37,6 +41,7 @@ _COLORS = {"tail": (90, 160, 230), "mid": (240, 170, 60), "head": (110, 200, 120
 _REFERENCE_RED = (230, 60, 60)
 _PATH_BLUE = (60, 120, 230)
 _TARGET_MAGENTA = (200, 60, 200)
+_MEASURED_GREY = (150, 150, 150)
 #: Facts of the summary stored as the recording's ``run`` property.
 _FACTS = (
     "scenario",
@@ -215,12 +220,55 @@ def _log_target(log: _Log, ts):
     )
 
 
+def _log_measured(log: _Log, ts, gamma, geo: Geometry):
+    """What the controller read in a perturbed run: the measured frame of R_c, the snake drawn
+    from the measured pose and shape, its trail, and the measured minus true pose and shape."""
+    if "g_measured" not in ts:
+        return
+    gm, pm = ts["g_measured"], ts["phi_measured"]
+    log.rec.send_columns(
+        "world/measured/frame",
+        indexes=log.index,
+        columns=rr.Transform3D.columns(
+            translation=_flat(gm[:, :2], geo.wheel_radius), quaternion=_yaw_quat(gm[:, 2])
+        ),
+    )
+    log.static(
+        "world/measured/frame/axes",
+        rr.Arrows3D(vectors=[[0.3, 0, 0], [0, 0.3, 0]], colors=[_MEASURED_GREY, _MEASURED_GREY]),
+    )
+    segs = _segment_frames(gm, pm, gamma, geo.link_length)
+    psi = gm[:, 2] - gamma
+    along = geo.link_length * np.stack([np.cos(psi), np.sin(psi)], axis=-1)
+    # tail axle, joint 2, P_c, joint 1, head axle: the measured snake's backbone
+    chain = np.stack(
+        [segs["tail"][2], gm[:, :2] - along, gm[:, :2], gm[:, :2] + along, segs["head"][2]], axis=1
+    )
+    pts = np.concatenate([chain, np.full((*chain.shape[:2], 1), geo.wheel_radius)], axis=2)
+    log.rec.send_columns(
+        "world/measured/snake",
+        indexes=log.index,
+        columns=rr.LineStrips3D.columns(strips=list(pts)).partition(np.ones(log.n, dtype=int)),
+    )
+    log.static("world/measured/snake", rr.LineStrips3D.from_fields(colors=[_MEASURED_GREY], radii=[0.01]))
+    log.rec.send_columns(
+        "world/measured/trail", indexes=log.index, columns=rr.Points3D.columns(positions=_flat(gm[:, :2]))
+    )
+    log.static("world/measured/trail", rr.Points3D.from_fields(colors=[_MEASURED_GREY], radii=[0.005]))
+    err = gm - ts["g"]
+    err[:, 2] = (err[:, 2] + np.pi) % (2 * np.pi) - np.pi
+    log.scalars("plots/sensing/pose_error", err, ["x_meas - x", "y_meas - y", "theta_meas - theta"])
+    log.scalars("plots/sensing/phi_error", pm - ts["phi"], ["phi1_meas - phi1", "phi2_meas - phi2"])
+
+
 def _log_tracking_error(log: _Log, ts):
     """||z|| with z_g and z_eta (where the controller has z), and the pose errors."""
     if "z" in ts:
         log.scalars("plots/z/norm", ts["z_norm"])
         log.scalars("plots/z/z_g", ts["z"][:, :3], ["x", "y", "theta"])
         log.scalars("plots/z/z_eta", ts["z"][:, 3:], ["eta1", "eta2"])
+    if "z_norm_measured" in ts:  # the controller's own ||z||, from what it measured
+        log.scalars("plots/z/norm_measured", ts["z_norm_measured"])
     log.scalars("plots/error/position_m", ts["position_error"])
     log.scalars("plots/error/heading_rad", ts["heading_error"])
 
@@ -235,6 +283,8 @@ def _log_rates(log: _Log, ts):
     """Commanded and measured joint rates, and the body velocity v where the controller has it."""
     log.scalars("plots/rates/commanded", ts["phi_dot_cmd"], ["phi1_dot_cmd", "phi2_dot_cmd"])
     log.scalars("plots/rates/measured", ts["phi_dot"], ["phi1_dot", "phi2_dot"])
+    if "phi_dot_applied" in ts:  # after delay, slew and saturation
+        log.scalars("plots/rates/applied", ts["phi_dot_applied"], ["phi1_dot_applied", "phi2_dot_applied"])
     if "v" in ts:
         log.scalars("plots/v", ts["v"], ["v_l", "v_theta"])
 
@@ -297,6 +347,8 @@ def blueprint(ts) -> rrb.Blueprint:
         rrb.TimeSeriesView(origin="plots/shape", name="phi and phi_r"),
         rrb.TimeSeriesView(origin="plots/rates", name="joint rates"),
     ]
+    if "g_measured" in ts:
+        plots.append(rrb.TimeSeriesView(origin="plots/sensing", name="measured - true"))
     if "sigma_min_H" in ts:
         plots.append(rrb.TimeSeriesView(origin="plots/transversality", name="transversality margins"))
     if "slip_t" in ts:
@@ -344,6 +396,7 @@ def write_recording(
         _log_snake_path(log, part)
         _log_reference(log, part)
         _log_target(log, part)
+        _log_measured(log, part, gamma, geometry)
         _log_tracking_error(log, part)
         _log_shape(log, part)
         _log_rates(log, part)

@@ -144,6 +144,7 @@ def simulate_scenario(
         progress=progress,
         record_stride=record_stride,
         on_chunk=on_chunk,
+        channel=scen.channel(),
     )
     return result, initial, plant, controller
 
@@ -170,12 +171,27 @@ def versions(*extra: str) -> dict:
 
 
 def timeseries(result: RunResult, controller, idx: np.ndarray) -> dict[str, np.ndarray]:
-    """The named columns of ``timeseries.npz`` at the sample indices idx: time, measurement,
+    """The named columns of ``timeseries.npz`` at the sample indices idx: time, the true state,
     every output block of the controller by name, the reference, the errors, and the series
-    the controller derives (TF: the transversality margins)."""
+    the controller derives (TF: the transversality margins).
+
+    A perturbed run adds what the controller read beside the truth: ``g_measured``,
+    ``phi_measured``, ``phi_dot_measured``, the applied joint rates ``phi_dot_applied`` beside
+    the command ``phi_dot_cmd``, and ``z_measured`` / ``z_norm_measured`` (the controller's
+    own z) beside ``z`` / ``z_norm`` (the true state's)."""
     ts = {"t": result.t[idx], "g": result.g[idx], "phi": result.phi[idx], "phi_dot": result.phi_dot[idx]}
     diag = {name: result.signal(name)[idx] for name in result.signals.names}
     ts.update(diag)
+    if result.perturbed is not None:
+        seen = result.perturbed["measured"][idx]
+        ts["g_measured"] = seen[:, 0:3]
+        ts["phi_measured"] = seen[:, 3:5]
+        ts["phi_dot_measured"] = seen[:, 5:7]
+        ts["phi_dot_applied"] = result.perturbed["applied"][idx]
+        if result.has("z"):
+            ts["z_measured"] = diag["z"]
+            ts["z_norm_measured"] = np.linalg.norm(diag["z"], axis=1)
+            ts["z"] = result.z[idx]
     if result.has("z"):
         ts["z_norm"] = result.z_norm[idx]
     eta_r = result.ref.eta_r[idx]
@@ -588,7 +604,12 @@ def run_scenario(
         rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows if a < scen.duration]
         # every control sample is folded into the metrics as the loop runs; only the recorded
         # ones are kept: memory follows outputs.record_rate_hz, not the duration
-        online = OnlineMetrics(rows, ctrl_limit=getattr(scen.spec.plant, "ctrl_limit", None))
+        online = OnlineMetrics(
+            rows,
+            ctrl_limit=getattr(scen.spec.plant, "ctrl_limit", None),
+            pushes=[push.window(scen.dt) for push in scen.spec.perturbations.pushes],
+            dt=scen.dt,
+        )
         result, init, plant, controller = simulate_scenario(
             scen,
             progress=progress,
@@ -648,6 +669,7 @@ def run_scenario(
             "stop_reason": result.stop_reason,
             "stop_message": result.stop_message,
             "initial": init,
+            **_perturbation_summary(scen, plant),
             "metrics": metrics,
             "transversality_along_run": {
                 "sample_rate_hz": scen.spec.outputs.record_rate_hz,
@@ -693,6 +715,30 @@ def run_scenario(
     except OSError as exc:
         raise _write_failed(scen, out, exc, phase.now) from None
     return RunOutcome(summary=summary, result=result, out_dir=out)
+
+
+def _perturbation_summary(scen: Scenario, plant) -> dict:
+    """The ``perturbations`` block of a perturbed run's summary: the settings as given, and what
+    was applied (delays in control periods, the geometry the controller believed, and the
+    plant's own account of its physical perturbations: drawn frictions, pushes, terrain)."""
+    p = scen.perturbations
+    settings = p.model_dump(mode="json", exclude_defaults=True)
+    if not settings:
+        return {}
+    length, gamma = scen.believed_geometry()
+    applied = {
+        "channel": not p.channel_is_null(),
+        "measurement_delay_periods": round(p.delay.measurement_s / scen.dt),
+        "actuation_delay_periods": round(p.delay.actuation_s / scen.dt),
+        "controller_link_length_m": length,
+        "plant_link_length_m": scen.link_length,
+        "controller_gamma_rad": gamma,
+        "plant_gamma_rad": scen.gamma,
+    }
+    facts = getattr(plant, "perturbation_facts", None)
+    if facts is not None:
+        applied["plant"] = facts()
+    return {"perturbations": {"settings": settings, "applied": applied}}
 
 
 def _finish_summary(summary: dict, identity: dict, stop: dict | None, completed: bool) -> None:

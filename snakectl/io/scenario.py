@@ -32,6 +32,12 @@ RESERVED_COLUMNS = (
     "eta_r",
     "eta_r_dot",
     "phi_r",
+    "g_measured",
+    "phi_measured",
+    "phi_dot_measured",
+    "phi_dot_applied",
+    "z_measured",
+    "z_norm_measured",
     "position_error",
     "heading_error",
     "slip_t",
@@ -98,15 +104,49 @@ class Scenario:
         """gamma*, rad (places R_c on the mid-segment), from the controller's settings."""
         return float(getattr(self.spec.controller, "gamma", DEFAULT_GAMMA))
 
+    @property
+    def link_length(self) -> float:
+        """The plant's axle-to-joint distance L, m (1 for a plant that does not say)."""
+        return float(getattr(self.spec.plant, "link_length", 1.0))
+
+    @property
+    def perturbations(self):
+        """The ``perturbations:`` block (:class:`~snakectl.sim.channel.PerturbationSpec`)."""
+        return self.spec.perturbations
+
+    def believed_geometry(self) -> tuple[float, float]:
+        """(link length m, gamma* rad) the controller's model uses: the plant's, unless
+        ``perturbations.model_mismatch`` says otherwise."""
+        mm = self.perturbations.model_mismatch
+        length = self.link_length if mm.link_length is None else float(mm.link_length)
+        gamma = self.gamma if mm.gamma is None else float(mm.gamma)
+        return length, gamma
+
     def controller_spec(self):
-        """The controller's settings on the run's time axis (``time_scaled`` by s)."""
+        """The controller's settings on the run's time axis (``time_scaled`` by s), believing
+        the snake's geometry (:meth:`believed_geometry`) if its spec takes one."""
         c = self.spec.controller
-        return c if self.time_scale == 1.0 else c.time_scaled(self.time_scale)
+        c = c if self.time_scale == 1.0 else c.time_scaled(self.time_scale)
+        if hasattr(c, "believing"):
+            length, gamma = self.believed_geometry()
+            c = c.believing(length, None if gamma == self.gamma else gamma)
+        return c
+
+    def channel(self):
+        """The perturbation channel between plant and controller, or None when sensing, delays
+        and actuator limits are the identity (then the loop is exactly the unperturbed one)."""
+        p = self.perturbations
+        if p.channel_is_null():
+            return None
+        from snakectl.sim.channel import Channel
+
+        return Channel(p, self.dt, self.spec.seed)
 
     def reference(self) -> Reference:
         """The reference on the run's time axis (times x s, velocities / s, slopes / s^2,
-        beta / s^2), which traces the same path as the unscaled one."""
-        return self.spec.reference.build(self.gamma, self.time_scale)
+        beta / s^2), which traces the same path as the unscaled one, with the reference shape
+        of the link length the controller believes (:meth:`believed_geometry`)."""
+        return self.spec.reference.build(self.gamma, self.time_scale, self.believed_geometry()[0])
 
     def initial_phi(self) -> np.ndarray:
         """The initial shape, rad."""
@@ -121,9 +161,14 @@ class Scenario:
         return registry.get("controller", spec.type).factory(spec)
 
     def build_plant(self):
-        """The plant, through the registry (not yet reset)."""
+        """The plant, through the registry (not yet reset); a plant that applies physical
+        perturbations (MuJoCo) gets them, with the scenario's seed."""
         spec = self.spec.plant
-        return registry.get("plant", spec.type).factory(spec, self.gamma)
+        factory = registry.get("plant", spec.type).factory
+        physical = self.perturbations.physical()
+        if physical.is_null():
+            return factory(spec, self.gamma)
+        return factory(spec, self.gamma, physical=physical, seed=self.spec.seed)
 
 
 __all__ = ["DEFAULT_GAMMA", "RESERVED_COLUMNS", "Scenario"]

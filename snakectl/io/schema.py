@@ -17,6 +17,7 @@ import snakectl.reference  # noqa: F401  (registers the built-in generators)
 from snakectl.core import registry
 from snakectl.core.spec import MAX_TIME_S, Pose, Rate, Spec, Vec2, bounded
 from snakectl.reference.spec import ReferenceSpecBase
+from snakectl.sim.channel import PerturbationSpec
 from snakectl.sim.run import CONTROL_MODES
 from snakectl.sim.stop import StopSpec
 
@@ -111,7 +112,8 @@ class _ScenarioFields(Spec):
     plant, a controller with a continuous form).
     """
     seed: Annotated[int, Field(ge=0)] = 0
-    """Seed (>= 0) for any randomness; the shipped plants and controllers have none and are deterministic."""
+    """Seed (>= 0) of every random draw: the sensor noise and the MuJoCo wheel frictions and terrain of
+    `perturbations` (each from its own stream of the seed); the same seed gives the same run."""
     time_scale: Annotated[float, Field(ge=1.0, le=1000.0)] = 1.0
     """Slow the whole scenario by s (1 <= s <= 1000) along the same path: duration and row times x s,
     velocities / s, ramp slopes / s^2, gains k_g, k_eta / s, beta / s^2; ``control_rate_hz`` is not
@@ -119,6 +121,10 @@ class _ScenarioFields(Spec):
     """
     initial: InitialSpec = InitialSpec()
     """Initial state."""
+    perturbations: PerturbationSpec = PerturbationSpec()
+    """Sensor noise, delays, actuator limits, model mismatch and (MuJoCo) friction, payload, floor and
+    pushes; none by default. See scenarios/README.md, 'Perturbations'.
+    """
     stop: StopSpec = StopSpec()
     """When a run gives up."""
     outputs: OutputSpec = OutputSpec()

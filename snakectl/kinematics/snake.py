@@ -3,7 +3,14 @@
 Configuration: ``g = (x, y, theta)`` in SE(2), the pose of the frame R_c (origin P_c on the
 mid-segment's axle, midway between the two joints; x axis turned by gamma* from the
 mid-segment's heading), and the shape ``phi = (phi1, phi2)``, rad. Every axle-to-joint distance
-is 1 m, as in the paper.
+is L (1 m in the paper, whose equations assume it).
+
+Link length. The non-slip constraint of the head axle ``J1 + L e(psi + phi1)`` reads
+``L phi1_dot = v_l sin(phi1) - L v_theta (1 + cos(phi1))`` (and the tail's alike), so
+``A_phi`` and ``A(eta)`` of a snake of link length L are the paper's times ``diag(1/L, 1)``,
+while (9) is unchanged: the L-snake is the paper's snake seen through the dilation
+``(x, y, theta) -> (L x, L y, theta)``, an automorphism of SE(2). The functions taking
+``link_length`` say so; :mod:`snakectl.control.tf.law` uses the same fact for the controller.
 
 Sign convention (derived from the two non-slip constraints of Section III): with
 ``psi = theta - gamma*`` the mid-segment heading, the joints sit at ``J1 = P_c + e(psi)`` and
@@ -204,7 +211,7 @@ def eta_to_phi(eta):
 
 
 @jit
-def body_velocity(phi, phi_dot):
+def body_velocity(phi, phi_dot, link_length=1.0):
     """The mid-segment velocity v = A_phi(phi)^-1 phi_dot (inverse of eq. 10).
 
     Parameters
@@ -213,6 +220,8 @@ def body_velocity(phi, phi_dot):
         Joint angles, rad; must be non-singular.
     phi_dot : ndarray, shape (2,)
         Joint rates, rad/s.
+    link_length : float
+        Axle-to-joint distance L, m (v_l scales with it).
 
     Returns
     -------
@@ -222,14 +231,14 @@ def body_velocity(phi, phi_dot):
     a = A_phi(phi)
     det = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
     out = np.empty(2)
-    out[0] = (a[1, 1] * phi_dot[0] - a[0, 1] * phi_dot[1]) / det
+    out[0] = link_length * (a[1, 1] * phi_dot[0] - a[0, 1] * phi_dot[1]) / det
     out[1] = (-a[1, 0] * phi_dot[0] + a[0, 0] * phi_dot[1]) / det
     return out
 
 
 @jit
-def phi_rate(phi, v):
-    """Joint rates phi_dot = A_phi(phi) v, eq. (10).
+def phi_rate(phi, v, link_length=1.0):
+    """Joint rates phi_dot = A_phi(phi) diag(1/L, 1) v, eq. (10) for a link length L.
 
     Parameters
     ----------
@@ -237,13 +246,18 @@ def phi_rate(phi, v):
         Joint angles, rad.
     v : ndarray, shape (2,)
         (v_l m/s, v_theta rad/s).
+    link_length : float
+        Axle-to-joint distance L, m.
 
     Returns
     -------
     ndarray, shape (2,)
         rad/s.
     """
-    return A_phi(phi) @ v
+    vs = np.empty(2)
+    vs[0] = v[0] / link_length
+    vs[1] = v[1]
+    return A_phi(phi) @ vs
 
 
 @jit
@@ -319,7 +333,7 @@ def segment_poses(g, phi, gamma, link_length=1.0):
     gamma : float
         gamma*, rad.
     link_length : float
-        Axle-to-joint distance, m (1 in the paper, which the equations (9)-(15) assume).
+        Axle-to-joint distance L, m (1 in the paper).
 
     Returns
     -------

@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import Field
 
 from snakectl.core.registry import register
-from snakectl.core.spec import Spec
+from snakectl.core.spec import Spec, bounded
 from snakectl.core.stop import StopReason
 from snakectl.kinematics.snake import det_A_phi
 from snakectl.lie.jit import jit
@@ -34,6 +34,10 @@ class KinematicPlantSpec(Spec):
     """``kinematic``: the exact model (9)-(10)."""
     max_phi_step: Annotated[float, Field(gt=0.0, le=0.1)] = 5e-3
     """Largest joint-angle change per RK4 sub-step of a hold (``zoh`` mode), rad."""
+    link_length: bounded(0.0, 100.0) = 1.0
+    """Axle-to-adjacent-joint distance L, m (the paper's is 1); the controller's kinematics take the
+    same L unless ``perturbations.model_mismatch`` says otherwise.
+    """
 
     #: The kinematic model is the ODE a continuous-time run integrates.
     supports_continuous: ClassVar[bool] = True
@@ -44,13 +48,13 @@ class KinematicPlantSpec(Spec):
 
 
 @jit
-def _pose_rate(theta, phi, u, gamma):
+def _pose_rate(theta, phi, u, gamma, link_length):
     a00 = math.sin(phi[0])
     a01 = -1.0 - math.cos(phi[0])
     a10 = -math.sin(phi[1])
     a11 = 1.0 + math.cos(phi[1])
     det = a00 * a11 - a01 * a10
-    vl = (a11 * u[0] - a01 * u[1]) / det
+    vl = link_length * (a11 * u[0] - a01 * u[1]) / det  # A_phi,L^-1 = diag(L, 1) A_phi^-1
     vth = (-a10 * u[0] + a00 * u[1]) / det
     psi = theta - gamma
     return vl * math.cos(psi), vl * math.sin(psi), vth
@@ -84,7 +88,7 @@ def crosses_singularity(phi0, u, dt):
 
 
 @jit
-def integrate_hold(state, u, dt, gamma, max_phi_step):
+def integrate_hold(state, u, dt, gamma, max_phi_step, link_length):
     """Advance ``state = (x, y, theta, phi1, phi2, phi1_dot, phi2_dot)`` in place.
 
     Parameters
@@ -99,6 +103,8 @@ def integrate_hold(state, u, dt, gamma, max_phi_step):
         gamma*, rad.
     max_phi_step : float
         Largest joint-angle change per RK4 sub-step, rad.
+    link_length : float
+        Axle-to-joint distance L, m.
 
     Returns
     -------
@@ -118,22 +124,22 @@ def integrate_hold(state, u, dt, gamma, max_phi_step):
     for i in range(n):
         t0 = i * h
         p[:] = phi0 + u * t0
-        k1x, k1y, k1t = _pose_rate(th, p, u, gamma)
+        k1x, k1y, k1t = _pose_rate(th, p, u, gamma, link_length)
         p[:] = phi0 + u * (t0 + 0.5 * h)
         dm = abs(det_A_phi(p))
         if dm < det_min:
             det_min = dm
         if dm < DET_FLOOR:
             return 0.0
-        k2x, k2y, k2t = _pose_rate(th + 0.5 * h * k1t, p, u, gamma)
-        k3x, k3y, k3t = _pose_rate(th + 0.5 * h * k2t, p, u, gamma)
+        k2x, k2y, k2t = _pose_rate(th + 0.5 * h * k1t, p, u, gamma, link_length)
+        k3x, k3y, k3t = _pose_rate(th + 0.5 * h * k2t, p, u, gamma, link_length)
         p[:] = phi0 + u * (t0 + h)
         dm = abs(det_A_phi(p))
         if dm < det_min:
             det_min = dm
         if dm < DET_FLOOR:
             return 0.0
-        k4x, k4y, k4t = _pose_rate(th + h * k3t, p, u, gamma)
+        k4x, k4y, k4t = _pose_rate(th + h * k3t, p, u, gamma, link_length)
         x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
         y += h / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
         th += h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
@@ -154,22 +160,27 @@ class KinematicPlant:
         gamma*, rad (fixes where R_c sits on the mid-segment).
     max_phi_step : float, optional
         Largest joint-angle change per RK4 sub-step, rad.
+    link_length : float, optional
+        Axle-to-joint distance L, m (the paper's 1).
     """
 
     name = "kinematic"
-    #: The paper's snake (axle-to-joint 1 m), drawn with the MuJoCo model's default wheels.
-    geometry = Geometry()
 
-    def __init__(self, gamma: float, max_phi_step: float = KinematicPlantSpec().max_phi_step):
+    def __init__(
+        self, gamma: float, max_phi_step: float = KinematicPlantSpec().max_phi_step, link_length: float = 1.0
+    ):
         self.gamma = float(gamma)
         self.max_phi_step = float(max_phi_step)
+        self.link_length = float(link_length)
+        #: drawn with the MuJoCo model's default wheels
+        self.geometry = Geometry(link_length=self.link_length)
         self._state = np.zeros(STATE_SIZE)
         self.time = 0.0
 
     @classmethod
     def from_spec(cls, spec: KinematicPlantSpec, gamma: float) -> KinematicPlant:
         """The plant a validated spec describes."""
-        return cls(gamma, max_phi_step=spec.max_phi_step)
+        return cls(gamma, max_phi_step=spec.max_phi_step, link_length=spec.link_length)
 
     def reset(self, g0, phi0) -> None:
         self._state[M_G : M_G + 3] = g0
@@ -183,7 +194,9 @@ class KinematicPlant:
         out[:] = self._state
 
     def step(self, phi_dot_cmd, dt) -> None:
-        det_min = integrate_hold(self._state, phi_dot_cmd, dt, self.gamma, self.max_phi_step)
+        det_min = integrate_hold(
+            self._state, phi_dot_cmd, dt, self.gamma, self.max_phi_step, self.link_length
+        )
         self.time += dt
         if det_min < DET_FLOOR:
             raise PlantError(

@@ -50,7 +50,7 @@ class ReferenceSpecBase(Spec):
         rows = registry.get("generator", self.generator.type).factory(self.generator)
         return [r if isinstance(r, RowSpec) else RowSpec(**r) for r in rows]
 
-    def build(self, gamma: float, time_scale: float = 1.0) -> Reference:
+    def build(self, gamma: float, time_scale: float = 1.0, link_length: float = 1.0) -> Reference:
         """The reference on the run's time axis: times x s, velocities / s, slopes / s^2 and
         beta / s^2, which traces the same path as the unscaled one.
 
@@ -60,13 +60,15 @@ class ReferenceSpecBase(Spec):
             gamma*, rad.
         time_scale : float
             The slow-down s >= 1.
+        link_length : float
+            L of the snake the reference shape eta_r is for, m.
         """
         s = time_scale
         segs = [
             Segment(row.t0 * s, row.t1 * s, tuple(v / s for v in row.v), tuple(a / s**2 for a in row.dv_dt))
             for row in self.rows
         ]
-        return Reference(segs, gamma, self.beta / s**2, self.g0)
+        return Reference(segs, gamma, self.beta / s**2, self.g0, link_length)
 
 
 __all__ = ["ReferenceSpecBase", "RowSpec"]

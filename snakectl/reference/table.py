@@ -9,8 +9,13 @@ rounding level for sample intervals of a few milliseconds.
 
 The reference shape follows (36) with the regularisation of Section V::
 
-    rho   = theta_r_dot v_r1 / (v_r1^2 + beta)
+    rho   = L theta_r_dot v_r1 / (v_r1^2 + beta)
     eta_r = (tan gamma* + rho / cos gamma*, -tan gamma* + rho / cos gamma*)
+
+where L is the snake's link length (the paper's L = 1 m): the L-snake is the paper's under the
+dilation (x, y) -> (L x, L y) (:mod:`snakectl.kinematics.snake`), which divides v_r1 by L and
+keeps theta_r_dot, so the curvature theta_r_dot / v_r1 that the shape must follow is measured in
+units of 1 / L.
 
 and ``eta_r_dot`` is its exact derivative inside a row (eta_r jumps where v_r does).
 """
@@ -100,9 +105,11 @@ class Reference:
         Regularisation of theta_r_dot / v_r1, (m/s)^2.
     g0 : array_like, shape (3,)
         g_r(0) (m, m, rad).
+    link_length : float
+        L of the snake the shape is for, m (that of the controller's model).
     """
 
-    def __init__(self, segments, gamma, beta, g0=(0.0, 0.0, 0.0)):
+    def __init__(self, segments, gamma, beta, g0=(0.0, 0.0, 0.0), link_length=1.0):
         if not segments:
             raise ValueError("the reference table has no rows")
         t = 0.0
@@ -117,6 +124,9 @@ class Reference:
         self.segments = tuple(segments)
         self.gamma = float(gamma)
         self.beta = float(beta)
+        if not link_length > 0.0:
+            raise ValueError(f"link_length must be positive, got {link_length}")
+        self.link_length = float(link_length)
         self.g0 = np.asarray(g0, dtype=float)
         self._t0 = np.array([s.t0 for s in segments])
         self._v = np.array([s.v for s in segments], dtype=float)
@@ -165,8 +175,9 @@ class Reference:
         u, w = v[..., 0], v[..., 2]
         du, dw = dv[..., 0], dv[..., 2]
         den = u * u + self.beta
-        rho = w * u / den
-        rho_dot = (dw * u + w * du) / den - w * u * 2.0 * u * du / den**2
+        L = self.link_length
+        rho = L * (w * u / den)
+        rho_dot = L * ((dw * u + w * du) / den - w * u * 2.0 * u * du / den**2)
         tg = math.tan(self.gamma)
         cg = math.cos(self.gamma)
         eta = np.stack([tg + rho / cg, -tg + rho / cg], axis=-1)

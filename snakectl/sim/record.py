@@ -67,6 +67,8 @@ class Recorder:
         b.controller_ns[a:z] = chunk.controller_ns[idx]
         for f in chunk.ref.__dataclass_fields__:
             getattr(b.ref, f)[a:z] = getattr(chunk.ref, f)[idx]
+        for name, v in (chunk.perturbed or {}).items():
+            b.perturbed[name][a:z] = v[idx]
         self._kept = z
 
     def result(self, stop: Stop | None, wall_s: float) -> RunResult:
@@ -110,6 +112,7 @@ def _allocate(like: RunResult, n: int) -> RunResult:
         stop_reason=None,
         stop_message=None,
         wall_s=0.0,
+        perturbed=None if like.perturbed is None else {k: new(v) for k, v in like.perturbed.items()},
     )
 
 

@@ -40,6 +40,12 @@ class RunResult:
         Human-readable cause.
     wall_s : float
         Wall time of the loop, s.
+    perturbed : dict of str to ndarray, or None
+        For a run through a perturbation :class:`~snakectl.sim.channel.Channel`: ``measured``
+        (n, STATE_SIZE), what the controller read; ``applied`` (n, 2), the joint rates the
+        actuators held, rad/s; ``z_true`` (n, 5), the tracking error of the true state (when the
+        controller has one). None for an unperturbed run, where all three are ``state``,
+        ``command`` and ``z``.
     """
 
     t: np.ndarray
@@ -52,10 +58,20 @@ class RunResult:
     stop_reason: StopReason | None
     stop_message: str | None
     wall_s: float
+    perturbed: dict | None = None
 
     @classmethod
     def from_buffers(
-        cls, ref: ReferenceSamples, state, ctrl, signals, controller_ns, m: int, stop: Stop | None, wall_s
+        cls,
+        ref: ReferenceSamples,
+        state,
+        ctrl,
+        signals,
+        controller_ns,
+        m: int,
+        stop: Stop | None,
+        wall_s,
+        perturbed: dict | None = None,
     ) -> RunResult:
         """The first m samples of a loop's buffers (at least one), stopped by ``stop`` if not None."""
         m = max(1, min(m, ref.t.size))
@@ -70,6 +86,7 @@ class RunResult:
             stop_reason=None if stop is None else stop.reason,
             stop_message=None if stop is None else stop.message,
             wall_s=wall_s,
+            perturbed=None if perturbed is None else {k: v[:m] for k, v in perturbed.items()},
         )
 
     def take(self, index) -> RunResult:
@@ -85,6 +102,7 @@ class RunResult:
             stop_reason=self.stop_reason,
             stop_message=self.stop_message,
             wall_s=self.wall_s,
+            perturbed=None if self.perturbed is None else {k: v[index] for k, v in self.perturbed.items()},
         )
 
     def has(self, name: str) -> bool:
@@ -106,8 +124,21 @@ class RunResult:
 
     @property
     def z(self) -> np.ndarray | None:
-        """(z_g, z_eta), shape (n, 5), for a controller with a tracking error z; else None."""
+        """(z_g, z_eta) of the true state, shape (n, 5), for a controller with a tracking error z;
+        else None (the controller's own z, from what it measured, is :attr:`z_measured`)."""
+        if self.perturbed is not None and "z_true" in self.perturbed:
+            return self.perturbed["z_true"]
+        return self.z_measured
+
+    @property
+    def z_measured(self) -> np.ndarray | None:
+        """(z_g, z_eta) as the controller computed it from its measurements, shape (n, 5), or None."""
         return self.signal("z") if self.has("z") else None
+
+    @property
+    def applied(self) -> np.ndarray:
+        """The joint rates the actuators held, shape (n, 2), rad/s (the command, unperturbed)."""
+        return self.command if self.perturbed is None else self.perturbed["applied"]
 
     @property
     def z_norm(self) -> np.ndarray | None:

@@ -7,6 +7,7 @@ import numpy as np
 from snakectl.control.base import Controller, Observation
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Plant
 from snakectl.reference.table import Reference
+from snakectl.sim.channel import Channel
 from snakectl.sim.continuous import run_continuous
 from snakectl.sim.result import RunResult
 from snakectl.sim.stop import StopSpec
@@ -17,17 +18,21 @@ from snakectl.sim.zoh import run_zoh
 CONTROL_MODES = ("zoh", "continuous")
 
 
-def initial_observation(plant: Plant, reference: Reference) -> tuple[Observation, np.ndarray]:
+def initial_observation(
+    plant: Plant, reference: Reference, channel: Channel | None = None
+) -> tuple[Observation, np.ndarray]:
     """The observation at t = 0 of a reset plant (a MuJoCo snake has settled on its wheels and
-    may have moved a little), and the raw measurement."""
+    may have moved a little), and the raw measurement; through ``channel`` (started here) if
+    given, the observation is what the controller's sensors read."""
     meas = np.empty(STATE_SIZE)
     plant.observe(meas)
+    seen = meas if channel is None else channel.start(meas)
     r0 = reference.sample(np.zeros(1))
     obs = Observation(
         0.0,
-        meas[M_G : M_G + 3].copy(),
-        meas[M_PHI : M_PHI + 2].copy(),
-        meas[M_PHI_DOT : M_PHI_DOT + 2].copy(),
+        seen[M_G : M_G + 3].copy(),
+        seen[M_PHI : M_PHI + 2].copy(),
+        seen[M_PHI_DOT : M_PHI_DOT + 2].copy(),
         r0.g_r[0],
         r0.v_r[0],
         r0.eta_r[0],
@@ -48,6 +53,7 @@ def simulate(
     compiled: bool = True,
     record_stride: int = 1,
     on_chunk=None,
+    channel: Channel | None = None,
 ) -> tuple[RunResult, dict]:
     """Reset the controller on the plant's state at t = 0 and run the loop.
 
@@ -74,6 +80,9 @@ def simulate(
     on_chunk : callable, optional
         ``on_chunk(k0, chunk)`` with each chunk of the run at the full control rate, in order
         (:mod:`snakectl.sim.record`): how a long run is analysed without holding it.
+    channel : Channel, optional
+        Sensors, delays and actuator limits between plant and controller (``zoh`` only);
+        started here on the plant's state at t = 0.
 
     Returns
     -------
@@ -84,8 +93,17 @@ def simulate(
     """
     if mode not in CONTROL_MODES:
         raise ValueError(f"mode must be one of {CONTROL_MODES}, got {mode!r}")
-    obs, _ = initial_observation(plant, reference)
-    initial = {"g0": obs.g.tolist(), "phi0": obs.phi.tolist(), **controller.reset(obs)}
+    if channel is not None and mode != "zoh":
+        raise ValueError("perturbations act on a zero-order-hold loop only")
+    obs, meas = initial_observation(plant, reference, channel)
+    initial = {
+        "g0": meas[M_G : M_G + 3].tolist(),
+        "phi0": meas[M_PHI : M_PHI + 2].tolist(),
+        **controller.reset(obs),
+    }
+    if channel is not None:
+        initial["g0_measured"] = obs.g.tolist()
+        initial["phi0_measured"] = obs.phi.tolist()
     if mode == "continuous":
         form = controller.continuous()
         if form is None:
@@ -115,6 +133,7 @@ def simulate(
             compiled=compiled,
             record_stride=record_stride,
             on_chunk=on_chunk,
+            channel=channel,
         )
     return result, initial
 

@@ -6,6 +6,11 @@ dt. The run goes in chunks of :data:`~snakectl.sim.record.CHUNK` instants: each 
 the full control rate to the sinks (the metrics see every sample) and only the recorded samples
 are kept, so memory is bounded by what is recorded, not by the duration.
 
+With a perturbation :class:`~snakectl.sim.channel.Channel`, the controller reads the channel's
+measurement and the plant holds the channel's applied command; the true measurement, what the
+controller read, the applied command and the true state's tracking error are all kept. Such a
+run always takes the Python loop.
+
 When the plant offers a compiled loop (``run_compiled``) and the controller a compiled form,
 the same loop runs in one kernel (:meth:`snakectl.plants.mujoco.plant.MujocoPlant.run_compiled`)
 and returns here every few thousand instants for the progress bar and Ctrl-C; it gives the
@@ -24,6 +29,7 @@ from snakectl.core import signals
 from snakectl.core.stop import StopReason
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Plant, PlantError
 from snakectl.reference.table import Reference, ReferenceSamples
+from snakectl.sim.channel import Channel
 from snakectl.sim.record import CHUNK, Recorder
 from snakectl.sim.result import RunResult
 from snakectl.sim.stop import Stop, StopSpec, interrupted_stop, non_finite_stop, shape_stop
@@ -40,6 +46,7 @@ def run_zoh(
     compiled: bool = True,
     record_stride: int = 1,
     on_chunk=None,
+    channel: Channel | None = None,
 ) -> RunResult:
     """Run the closed loop on the time grid ``t_k = k dt`` under a zero-order hold.
 
@@ -66,6 +73,10 @@ def run_zoh(
     on_chunk : callable, optional
         ``on_chunk(k0, chunk)`` with every chunk of the run at the full control rate
         (:mod:`snakectl.sim.record`), in order.
+    channel : Channel, optional
+        Sensors, delays and actuator limits between plant and controller, already started
+        (:meth:`~snakectl.sim.channel.Channel.start`); None: the controller reads the plant and
+        drives it directly.
 
     Returns
     -------
@@ -90,7 +101,8 @@ def run_zoh(
         def chunk_of(k0, k1):
             return stream.sample(np.arange(k0, k1) * dt)
 
-    kernel = controller.compiled() if (compiled and hasattr(plant, "run_compiled")) else None
+    use_kernel = compiled and channel is None and hasattr(plant, "run_compiled")
+    kernel = controller.compiled() if use_kernel else None
     recorder = Recorder(record_stride, n)
     width = controller.signals.size
     why = None
@@ -104,6 +116,7 @@ def run_zoh(
             state = np.full((k1 - k0, STATE_SIZE), np.nan)
             ctrl = np.full((k1 - k0, width), np.nan)
             tns = np.zeros(k1 - k0, dtype=np.int64)
+            pert = None if channel is None else _perturbed_buffers(k1 - k0, controller)
             final = k1 == n
             wall0 = time.perf_counter()
             if kernel is not None:
@@ -112,12 +125,28 @@ def run_zoh(
                 )
             else:
                 m, why = _run_python(
-                    plant, controller, cref, dt, stop, state, ctrl, tns, final, k0, n, progress, every
+                    plant,
+                    controller,
+                    cref,
+                    dt,
+                    stop,
+                    state,
+                    ctrl,
+                    tns,
+                    final,
+                    k0,
+                    n,
+                    progress,
+                    every,
+                    channel,
+                    pert,
                 )
             wall += time.perf_counter() - wall0
             with signals.atomic():  # the sinks fold a chunk whole, or a signal waits for them
                 if m > 0:
-                    chunk = RunResult.from_buffers(cref, state, ctrl, controller.signals, tns, m, why, wall)
+                    chunk = RunResult.from_buffers(
+                        cref, state, ctrl, controller.signals, tns, m, why, wall, perturbed=pert
+                    )
                     recorder(k0, chunk)
                     if on_chunk is not None:
                         on_chunk(k0, chunk)
@@ -131,11 +160,26 @@ def run_zoh(
 _ON_SAMPLE = (StopReason.NEAR_SINGULAR_SHAPE, StopReason.NON_FINITE)
 
 
-def _run_python(plant, controller, ref, dt, stop, state, ctrl, tns, final, k0, n, progress, every):
+def _perturbed_buffers(m: int, controller) -> dict:
+    """The chunk buffers of a perturbed run (:attr:`RunResult.perturbed`)."""
+    out = {"measured": np.full((m, STATE_SIZE), np.nan), "applied": np.full((m, 2), np.nan)}
+    if "z" in controller.signals:
+        out["z_true"] = np.full((m, 5), np.nan)
+    return out
+
+
+def _run_python(
+    plant, controller, ref, dt, stop, state, ctrl, tns, final, k0, n, progress, every, channel=None, pert=None
+):
     """The instants of one chunk; returns (samples recorded, stop or None)."""
     m = ref.t.size
     meas = np.empty(STATE_SIZE)
-    g, phi, phi_dot = meas[M_G : M_G + 3], meas[M_PHI : M_PHI + 2], meas[M_PHI_DOT : M_PHI_DOT + 2]
+    seen = meas if channel is None else np.empty(STATE_SIZE)  # what the controller reads
+    g, phi, phi_dot = seen[M_G : M_G + 3], seen[M_PHI : M_PHI + 2], seen[M_PHI_DOT : M_PHI_DOT + 2]
+    true_phi = meas[M_PHI : M_PHI + 2]
+    u = np.empty(2)
+    if pert is not None:
+        measured, applied, z_true = pert["measured"], pert["applied"], pert.get("z_true")
     t, g_r, v_r, eta_r, eta_r_dot = ref.t, ref.g_r, ref.v_r, ref.eta_r, ref.eta_r_dot
     margin = stop.singular_margin
     hold_until = m - 1 if final else m  # no hold after the run's last instant
@@ -146,9 +190,25 @@ def _run_python(plant, controller, ref, dt, stop, state, ctrl, tns, final, k0, n
         for k in range(m):
             plant.observe(meas)
             state[k] = meas
-            why = shape_stop(phi, margin, float(t[k]))
+            why = shape_stop(true_phi, margin, float(t[k]))
             if why is not None:
                 break
+            if channel is not None:
+                channel.measure(meas, seen)
+                measured[k] = seen
+                if z_true is not None:  # before the command moves the controller's state on
+                    true_obs = Observation(
+                        float(t[k]),
+                        meas[M_G : M_G + 3],
+                        true_phi,
+                        meas[M_PHI_DOT : M_PHI_DOT + 2],
+                        g_r[k],
+                        v_r[k],
+                        eta_r[k],
+                        eta_r_dot[k],
+                    )
+                    e = controller.error(true_obs)
+                    z_true[k] = np.nan if e is None else e
             obs = Observation(float(t[k]), g, phi, phi_dot, g_r[k], v_r[k], eta_r[k], eta_r_dot[k])
             t0 = perf()
             out = controller.command(obs, dt)
@@ -157,8 +217,13 @@ def _run_python(plant, controller, ref, dt, stop, state, ctrl, tns, final, k0, n
             if not math.isfinite(out[CMD] + out[CMD + 1]):
                 why = non_finite_stop(float(t[k]))
                 break
+            if channel is None:
+                u = out[CMD : CMD + 2]
+            else:
+                channel.actuate(out[CMD : CMD + 2], u)
+                applied[k] = u
             if k < hold_until:
-                plant.step(out[CMD : CMD + 2], dt)
+                plant.step(u, dt)
             if progress is not None and (k0 + k) % every == 0:
                 progress(k0 + k, n)
         else:

@@ -22,6 +22,7 @@ from matplotlib.colors import LogNorm, Normalize
 _SHORT = {
     "tipped_over": "tipped",
     "near_singular_shape": "singular",
+    "singular_shape": "singular",
     "non_finite": "NaN",
     "timeout": "timeout",
     "worker_died": "died",
@@ -189,7 +190,7 @@ def _map(study, rows, fig_spec, path: Path) -> None:
     metrics = _expand(fig_spec.metric, study.n_windows)
     nr, nc = _grid(len(metrics))
     fig, axes = plt.subplots(
-        nr, nc, figsize=(4.6 * nc + 0.8, 3.6 * nr + 0.6), squeeze=False, layout="constrained"
+        nr, nc, figsize=(max(6.4, 4.6 * nc + 0.8), 3.6 * nr + 0.8), squeeze=False, layout="constrained"
     )
     cells = {(r.get(fig_spec.x), r.get(fig_spec.y)): r for r in rows}
     grids = []
@@ -248,7 +249,8 @@ def _map(study, rows, fig_spec, path: Path) -> None:
         if fig_spec.criterion is not None
         else ""
     )
-    fig.suptitle(f"{study.name}: {fig_spec.name}  (hatched: the run did not complete{crit})", fontsize=10)
+    # two lines: a one-panel map is narrower than the legend of its title
+    fig.suptitle(f"{study.name}: {fig_spec.name}\n(hatched: the run did not complete{crit})", fontsize=10)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

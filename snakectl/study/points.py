@@ -193,13 +193,19 @@ def _check_figures(study: Study) -> None:
                     f"a map's {k} must be a swept key; {value!r} is not one.",
                     f"use one of {', '.join(study.swept) or '(none: the study sweeps nothing)'}.",
                 )
-        others = [k for k in study.swept if k not in (fig.x, fig.y)]
+        # a key zipped with x or y steps with it: the same axis, still one point per cell
+        axis = {fig.x, fig.y}
+        for block in study.spec.zip:
+            if axis & set(block):
+                axis |= set(block)
+        others = [k for k in study.swept if k not in axis]
         if fig.kind == "map" and others:
             raise ScenarioError(
                 str(study.path),
                 where,
                 f"a map shows one point per cell, and the study also sweeps {', '.join(others)}.",
-                "sweep only the map's two keys, or draw a line figure (one line per value of the others).",
+                "sweep only the map's two keys (and keys zipped with them), or draw a line figure (one line "
+                "per value of the others).",
             )
         if fig.kind == "map" and fig.x == fig.y:
             raise ScenarioError(

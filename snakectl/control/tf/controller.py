@@ -7,7 +7,7 @@ import numpy as np
 from snakectl.control.base import CompiledController, ContinuousForm, ControllerBase, Observation
 from snakectl.control.tf.certificate import margins_along
 from snakectl.control.tf.continuous import closed_loop_rhs, project
-from snakectl.control.tf.law import N_ALPHA, OUT_SIZE, SIGNALS, control_step, initial_alpha
+from snakectl.control.tf.law import N_ALPHA, OUT_SIZE, SIGNALS, control_step, initial_alpha, tracking_error
 from snakectl.control.tf.spec import TFControllerSpec
 
 #: Samples per block of the margins along a run.
@@ -38,6 +38,8 @@ class TFController(ControllerBase):
         self.alpha[1::4] = 1.0  # Q = I until reset
         self.out = np.zeros(OUT_SIZE)
         self._meas = np.zeros(7)
+        self._meas_true = np.zeros(7)
+        self._z = np.zeros(5)
 
     @property
     def gamma(self) -> float:
@@ -75,6 +77,16 @@ class TFController(ControllerBase):
             obs.t, m, obs.g_r, obs.v_r, obs.eta_r, obs.eta_r_dot, self.params, self.alpha, dt, self.out
         )
         return self.out
+
+    def error(self, obs: Observation) -> np.ndarray:
+        """z = (z_g, z_eta) of ``obs`` at the current alpha, alpha unchanged (e.g. of the true
+        state, when the controller reads a perturbed one). The array is reused by the next call."""
+        m = self._meas_true
+        m[0:3] = obs.g
+        m[3:5] = obs.phi
+        m[5:7] = obs.phi_dot
+        tracking_error(m, obs.g_r, obs.eta_r, self.params, self.alpha, self._z)
+        return self._z
 
     def compiled(self) -> CompiledController:
         """:func:`~snakectl.control.tf.law.control_step` with this controller's parameters and alpha."""

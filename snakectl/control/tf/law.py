@@ -74,7 +74,8 @@ def _error_terms(g, eta, g_r, eta_r, theta3, Q, cp, ws):
     """Everything both the law and the initialisation need: xi, f, z and the matrices, as views
     of the flat workspace ws; returns them and the first entry of ws still free."""
     gamma = cp[0]
-    prm = cp[4:]
+    L = cp[4]
+    prm = cp[5:]
     g_t, at = take(ws, 0, 3)
     eta_t, at = take(ws, at, 2)
     f, at = take(ws, at, 5)
@@ -92,6 +93,13 @@ def _error_terms(g, eta, g_r, eta_r, theta3, Q, cp, ws):
     eta_t[1] = eta[1] - eta_r[1]
     transverse_to(theta3, Q, eta_r, gamma, prm, f, dfY, dfe, ws[at : at + N_TRANSVERSE_WORK])
     at += N_TRANSVERSE_WORK
+    if L != 1.0:  # the L-snake's transverse function: the paper's seen through the dilation
+        for i in range(2):
+            f[i] *= L
+            for j in range(4):
+                dfY[i, j] *= L
+            for j in range(2):
+                dfe[i, j] *= L
     se2.inverse_to(f[:3], f_g_inv)
     se2.compose_to(g_t, f_g_inv, z_g)
     z_g[2] = se2.wrap_angle(z_g[2])
@@ -129,7 +137,7 @@ def control_law(g, phi, g_r, v_r, eta_r, eta_r_dot, theta3, Q, cp, out):
     out : ndarray, shape (OUT_SIZE,)
         Written in place.
     """
-    gamma, k_g, k_eta, full = cp[0], cp[1], cp[2], cp[3]
+    gamma, k_g, k_eta, full, L = cp[0], cp[1], cp[2], cp[3], cp[4]
     ws = np.empty(N_LAW_WORK)
     eta, at = take(ws, 0, 2)
     eta[0] = math.tan(0.5 * phi[0])
@@ -174,6 +182,8 @@ def control_law(g, phi, g_r, v_r, eta_r, eta_r_dot, theta3, Q, cp, out):
     eta_f[0] = eta_r[0] + f[3]
     eta_f[1] = eta_r[1] + f[4]
     A_eta_inv_to(eta_f, Af_inv)
+    Af_inv[0, 0] *= L  # A_L(eta)^-1 = diag(L, 1) A(eta)^-1
+    Af_inv[0, 1] *= L
     mm_to(B_v, mm_to(Af_inv, Df_eta, AD), B)
     for i in range(3):
         for j in range(4):
@@ -203,8 +213,14 @@ def control_law(g, phi, g_r, v_r, eta_r, eta_r_dot, theta3, Q, cp, out):
     mv_to(Df_eta, omega, r2)
     for i in range(2):
         q2[i] = r2[i] - P_eta[i] - k_eta * z_eta[i]
-    mv_to(A_eta_inv_to(eta, A_inv), q2, v)
-    mv_to(A_phi_to(phi, A_p), v, phi_dot)
+    A_eta_inv_to(eta, A_inv)
+    A_inv[0, 0] *= L
+    A_inv[0, 1] *= L
+    mv_to(A_inv, q2, v)
+    A_phi_to(phi, A_p)
+    A_p[0, 0] /= L  # A_phi,L = A_phi diag(1/L, 1)
+    A_p[1, 0] /= L
+    mv_to(A_p, v, phi_dot)
     out[O_CMD : O_CMD + 2] = phi_dot
     out[O_V : O_V + 2] = v
     out[O_OMEGA : O_OMEGA + 4] = omega
@@ -264,6 +280,34 @@ def control_step(t, meas, g_r, v_r, eta_r, eta_r_dot, cp, alpha, dt, out):
     Q = alpha[1:10].reshape((3, 3))  # a view: alpha changes only after the law has run
     control_law(meas[0:3], meas[3:5], g_r, v_r, eta_r, eta_r_dot, alpha[0], Q, cp, out)
     advance_alpha(alpha, out[O_OMEGA : O_OMEGA + 4], dt)
+
+
+@jit
+def tracking_error(meas, g_r, eta_r, cp, alpha, z_out):
+    """The tracking error z = (z_g, z_eta) of a measurement at the controller state alpha,
+    without moving alpha: the numbers :func:`control_law` computes for z from the same inputs.
+
+    Parameters
+    ----------
+    meas : ndarray, shape (7,)
+        A plant measurement (g m, m, rad; phi rad; phi_dot rad/s).
+    g_r : ndarray, shape (3,)
+    eta_r : ndarray, shape (2,)
+    cp : ndarray
+        :meth:`~snakectl.control.tf.spec.TFControllerSpec.packed`.
+    alpha : ndarray, shape (10,)
+    z_out : ndarray, shape (5,)
+        Written: (z_g m, m, rad; z_eta).
+    """
+    ws = np.empty(2 + _N_ERROR_WORK + N_TRANSVERSE_WORK)
+    eta, at = take(ws, 0, 2)
+    eta[0] = math.tan(0.5 * meas[3])
+    eta[1] = math.tan(0.5 * meas[4])
+    Q = alpha[1:10].reshape((3, 3))
+    res = _error_terms(meas[0:3], eta, g_r, eta_r, alpha[0], Q, cp, ws[at:])
+    z_g, z_eta = res[5], res[6]
+    z_out[0:3] = z_g
+    z_out[3:5] = z_eta
 
 
 @jit
@@ -357,4 +401,5 @@ __all__ = [
     "control_law",
     "control_step",
     "initial_alpha",
+    "tracking_error",
 ]

@@ -6,7 +6,7 @@ import math
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, PrivateAttr
 
 from snakectl.core.spec import Spec, bounded
 
@@ -61,10 +61,26 @@ class TFControllerSpec(Spec):
     tf: TFSpec = TFSpec()
     """Transverse-function shaping."""
 
+    # The link length is the snake's, not a setting of the law: the scenario gives the plant's
+    # (or the one perturbations.model_mismatch makes the controller believe) through believing().
+    _link_length: float = PrivateAttr(default=1.0)
+
+    @property
+    def link_length(self) -> float:
+        """The axle-to-joint distance L the law's kinematics use, m."""
+        return self._link_length
+
+    def believing(self, link_length: float, gamma: float | None = None) -> TFControllerSpec:
+        """The same law for a snake it believes to have link length L (m) and, if given, gamma*
+        (rad)."""
+        out = self.model_copy(update={} if gamma is None else {"gamma": float(gamma)})
+        out._link_length = float(link_length)
+        return out
+
     def packed(self) -> np.ndarray:
-        """(gamma, k_g, k_eta, full, eps, eps31, eps32, eps54, d2, d3) for the kernels."""
+        """(gamma, k_g, k_eta, full, L, eps, eps31, eps32, eps54, d2, d3) for the kernels."""
         full = 1.0 if self.variant == "full" else 0.0
-        return np.concatenate([[self.gamma, self.k_g, self.k_eta, full], self.tf.packed()])
+        return np.concatenate([[self.gamma, self.k_g, self.k_eta, full, self._link_length], self.tf.packed()])
 
     def time_scaled(self, s: float) -> TFControllerSpec:
         """The same law for a scenario slowed down by s: gains divided by s, 1/s."""

@@ -7,12 +7,12 @@ from snakectl.core.registry import register
 from snakectl.plants.mujoco.spec import MujocoPlantSpec
 
 
-def _build(spec: MujocoPlantSpec, gamma: float):
+def _build(spec: MujocoPlantSpec, gamma: float, physical=None, seed: int = 0):
     # MuJoCo and dm_control (some 70 MB and a second of imports) load when a MuJoCo plant is
     # built, not when the registry is read: a kinematic run never imports them
     from snakectl.plants.mujoco.plant import MujocoPlant
 
-    return MujocoPlant(spec, gamma)
+    return MujocoPlant(spec, gamma, physical=physical, seed=seed)
 
 
 register(

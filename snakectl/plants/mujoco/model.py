@@ -19,6 +19,15 @@ Contact sensors (one per wheel, ``contact_wheel_<segment>_<side>``, 4 numbers ea
 the net contact force of ``reduce="netforce"``, which MuJoCo expresses in the *world* frame with
 the normal pointing from the wheel to the floor: it is the force the wheel exerts on the floor,
 so the wheel's normal load is minus its z component (:func:`wheel_loads`).
+
+The MuJoCo-only perturbations (:class:`~snakectl.plants.mujoco.perturbations.PhysicalPerturbations`)
+are edits of the same tree (:func:`perturb_mjcf`): per-wheel friction on the wheel collision
+geoms, which get ``priority="1"`` so that a contact takes the wheel's friction rather than the
+larger of wheel and floor; payloads as welded child bodies of the segments; a slope as tilted
+gravity (the floor stays the world's x-y plane, so poses and paths stay in the floor's frame);
+a rough floor as a height field that replaces the plane and keeps its name ``floor``
+(:class:`Terrain`, :func:`terrain_heights`; its heights are written into the compiled model by
+:func:`load_terrain`).
 """
 
 from __future__ import annotations
@@ -38,6 +47,13 @@ with warnings.catch_warnings():
     warnings.filterwarnings("ignore", module="glfw")
     from dm_control import mjcf
 
+from snakectl.core.rng import stream
+from snakectl.plants.mujoco.perturbations import (
+    MAX_TERRAIN_POINTS,
+    PhysicalPerturbations,
+    RoughnessSpec,
+    terrain_grid,
+)
 from snakectl.plants.mujoco.spec import LINK_RADIUS, SEGMENTS, WHEEL_WIDTH, WHEELS, MujocoPlantSpec
 
 #: Folder of the MJCF files.
@@ -50,6 +66,15 @@ SCENE_PATH = MODELS_DIR / "scene.xml"
 GAMMA = math.pi / 3
 _NOSE_HALF = 0.06  # m, half-length of the box marking the head's front (visual)
 _CONTACT_DIM = 4  # found, force (3)
+#: Standard gravity, m/s^2 (MuJoCo's default, which the level floor keeps).
+GRAVITY = 9.81
+_PAYLOAD_RADIUS = 0.03  # m, the payload's visual sphere, also its inertia (a small solid ball)
+_TERRAIN_MODES = 128  # random-phase plane waves summed into a rough floor
+_TERRAIN_BANDWIDTH = 0.2  # standard deviation of the log of the waves' wavenumbers
+#: The snake is placed this far above a rough floor's highest point under its wheels, m: the
+#: wheel-terrain distance is found from rays at a few points of each wheel's footprint, and the
+#: margin covers the terrain between them (a drop of 0.1 mm onto stiff contact is harmless).
+TERRAIN_CLEARANCE = 1e-4
 
 
 def _yaw_quat(yaw: float) -> np.ndarray:
@@ -193,6 +218,211 @@ def build_model(cfg: MujocoPlantSpec | None = None, edit=None, gamma: float = GA
     if edit is not None:
         edit(root)
     return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+
+
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """The heights of a rough floor on its grid.
+
+    Attributes
+    ----------
+    heights : ndarray, shape (n, n)
+        Height of the floor, m: row i at ``y_i``, column j at ``x_j``, with ``x_j = y_j =
+        -extent + j spacing`` (MuJoCo's row-major height-field order, first row at -y).
+    extent : float
+        Half-width of the square covered, m.
+    spacing : float
+        Grid spacing, m.
+    """
+
+    heights: np.ndarray
+    extent: float
+    spacing: float
+
+    @property
+    def low(self) -> float:
+        """Lowest height, m."""
+        return float(self.heights.min())
+
+    @property
+    def high(self) -> float:
+        """Highest height, m."""
+        return float(self.heights.max())
+
+    def facts(self) -> dict:
+        """Grid shape, spacing (m) and height statistics (m), for a run's summary."""
+        h = self.heights
+        return {
+            "grid": [int(h.shape[0]), int(h.shape[1])],
+            "extent_m": self.extent,
+            "spacing_m": self.spacing,
+            "height_std_m": float(h.std()),
+            "height_min_m": self.low,
+            "height_max_m": self.high,
+        }
+
+
+def terrain_heights(roughness: RoughnessSpec, seed: int) -> Terrain:
+    """A seeded smooth random floor: a sum of random-phase plane waves.
+
+    The waves (:data:`_TERRAIN_MODES` of them, equal amplitudes) have uniformly random
+    directions and phases and wavenumbers log-normally spread (:data:`_TERRAIN_BANDWIDTH`)
+    around ``1 / wavelength_m``, so the spectrum is a ring peaked at the dominant wavelength and
+    the field is smooth and about Gaussian. The grid's heights are then shifted to a zero mean
+    over the square (the level floor's height) and scaled to a standard deviation of
+    ``amplitude_m`` exactly. The waves are drawn from the stream ``"terrain"`` of the seed.
+
+    Parameters
+    ----------
+    roughness : RoughnessSpec
+    seed : int
+        The scenario's seed.
+
+    Returns
+    -------
+    Terrain
+
+    Raises
+    ------
+    ValueError
+        If the grid would have more than :data:`MAX_TERRAIN_POINTS` points per side.
+    """
+    n, spacing = terrain_grid(roughness)
+    if n > MAX_TERRAIN_POINTS:
+        raise ValueError(
+            f"a rough floor of wavelength {roughness.wavelength_m:g} m over +-{roughness.extent_m:g} m needs "
+            f"{n} x {n} grid points, more than {MAX_TERRAIN_POINTS} x {MAX_TERRAIN_POINTS}"
+        )
+    rng = stream(seed, "terrain")
+    spread = np.exp(_TERRAIN_BANDWIDTH * rng.standard_normal(_TERRAIN_MODES))
+    k = 2.0 * math.pi * spread / roughness.wavelength_m  # rad/m
+    direction = rng.uniform(0.0, 2.0 * math.pi, _TERRAIN_MODES)
+    phase = rng.uniform(0.0, 2.0 * math.pi, _TERRAIN_MODES)
+    extent = float(roughness.extent_m)
+    x = -extent + spacing * np.arange(n)
+    ax = np.outer(k * np.cos(direction), x) + phase[:, None]  # (modes, columns)
+    by = np.outer(k * np.sin(direction), x)  # (modes, rows)
+    # cos(a + b) = cos a cos b - sin a sin b: two matrix products instead of modes x n^2 cosines
+    h = np.cos(by).T @ np.cos(ax) - np.sin(by).T @ np.sin(ax)
+    h -= h.mean()
+    std = float(h.std())
+    if not std > 0.0:  # pragma: no cover - 128 random waves on >= 17 x 17 points are never flat
+        raise ValueError("the random terrain came out flat")
+    h *= float(roughness.amplitude_m) / std
+    h.setflags(write=False)
+    return Terrain(heights=h, extent=extent, spacing=spacing)
+
+
+def slope_gravity(slope_deg: float, direction_deg: float) -> np.ndarray:
+    """Gravity on a floor inclined by slope_deg, steepest descent along direction_deg.
+
+    The floor stays the world's x-y plane; gravity is tilted instead:
+    ``GRAVITY (sin s cos d, sin s sin d, -cos s)``.
+
+    Parameters
+    ----------
+    slope_deg : float
+        Inclination s, degrees.
+    direction_deg : float
+        Direction d of steepest descent in the floor's plane, degrees from +x.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        m/s^2, world frame.
+    """
+    s, d = math.radians(slope_deg), math.radians(direction_deg)
+    return GRAVITY * np.array([math.sin(s) * math.cos(d), math.sin(s) * math.sin(d), -math.cos(s)])
+
+
+def perturb_mjcf(
+    root: mjcf.RootElement,
+    cfg: MujocoPlantSpec,
+    physical: PhysicalPerturbations,
+    wheel_friction=None,
+    terrain: Terrain | None = None,
+) -> None:
+    """Edit a scene of :func:`build_mjcf` to the MuJoCo-only perturbations, in place.
+
+    Parameters
+    ----------
+    root : dm_control.mjcf.RootElement
+    cfg : MujocoPlantSpec
+        The configuration the scene was built for.
+    physical : PhysicalPerturbations
+        Payloads, slope, torque limit (pushes act during the run, not on the model).
+    wheel_friction : array_like, shape (6,), optional
+        Sliding friction of each wheel (order :data:`WHEELS`); the wheel collision geoms then get
+        ``priority="1"`` so that each wheel-floor contact uses its wheel's value.
+    terrain : Terrain, optional
+        A rough floor: the plane ``floor`` becomes a height field of its extent, placed so that
+        :func:`load_terrain` (after compiling) gives the terrain's heights.
+    """
+    if wheel_friction is not None:
+        mu = np.asarray(wheel_friction, dtype=float)
+        for w, value in zip(WHEELS, mu, strict=True):
+            geom = _find(root, "geom", f"wheel_{w}_collision")
+            geom.friction = [float(value), cfg.torsional_friction, cfg.rolling_friction]
+            geom.priority = 1
+    visual = _find(root, "default", "visual")
+    for i, load in enumerate(physical.payload):
+        body = _find(root, "body", load.segment).add(
+            "body", name=f"payload_{i}", pos=load.position(cfg.link_length)
+        )
+        inertia = 0.4 * load.mass_kg * _PAYLOAD_RADIUS**2  # a solid ball
+        body.add("inertial", pos=[0.0, 0.0, 0.0], mass=load.mass_kg, diaginertia=[inertia] * 3)
+        body.add(
+            "geom",
+            name=f"payload_{i}_visual",
+            dclass=visual,
+            type="sphere",
+            size=[_PAYLOAD_RADIUS],
+            rgba=[0.9, 0.75, 0.1, 1.0],
+        )
+    floor = physical.floor
+    if floor is not None and floor.slope_deg != 0.0:
+        root.option.gravity = slope_gravity(floor.slope_deg, floor.slope_direction_deg)
+    if terrain is not None:
+        relief = terrain.high - terrain.low
+        field = root.asset.add(
+            "hfield",
+            name="floor_terrain",
+            nrow=terrain.heights.shape[0],
+            ncol=terrain.heights.shape[1],
+            # MuJoCo's height runs from the geom's z to z + size[2]; size[3] is the solid base below
+            size=[terrain.extent, terrain.extent, relief, max(0.05, relief)],
+        )
+        geom = _find(root, "geom", "floor")
+        geom.type = "hfield"
+        geom.hfield = field
+        geom.size = None
+        geom.pos = [0.0, 0.0, terrain.low]
+    if physical.torque_limit_nm is not None:
+        for name in ("phi1", "phi2"):
+            limit = float(physical.torque_limit_nm)
+            _find(root, "actuator", name).forcerange = [-limit, limit]
+
+
+def load_terrain(model: mujoco.MjModel, terrain: Terrain) -> None:
+    """Write a terrain's heights into a model compiled from :func:`perturb_mjcf`'s scene.
+
+    The height field is declared without data (an XML of a million numbers would take longer
+    to write and parse than the run's first second); MuJoCo reads ``hfield_data`` at every
+    collision, normalised to [0, 1] of the field's relief above the floor geom's z.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        Written in place.
+    terrain : Terrain
+    """
+    hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_HFIELD, "floor_terrain")
+    if hid < 0:
+        raise KeyError("the model has no height field 'floor_terrain' (build it with perturb_mjcf)")
+    n = terrain.heights.size
+    adr = int(model.hfield_adr[hid])
+    relief = terrain.high - terrain.low
+    model.hfield_data[adr : adr + n] = ((terrain.heights - terrain.low) / relief).ravel()
 
 
 def _ids(model: mujoco.MjModel, obj: mujoco.mjtObj, names) -> np.ndarray:
@@ -343,7 +573,10 @@ def settle_pose(model, data, index: SnakeIndex, g, phi, gamma: float | None = No
 
     The mid body goes to P_c = (x, y) at the model's axle height (its qpos0 height, the wheel
     radius) with yaw theta - gamma; the hinges get phi, the wheel hinges zero, and every
-    velocity is zeroed.
+    velocity is zeroed. On a rough floor (a height-field ``floor``) the level snake is then
+    raised or lowered so that its wheel closest to the terrain clears it by
+    :data:`TERRAIN_CLEARANCE` (:func:`terrain_lift`): it starts neither buried nor in the air, and
+    settling tilts it onto the terrain.
 
     Parameters
     ----------
@@ -369,7 +602,74 @@ def settle_pose(model, data, index: SnakeIndex, g, phi, gamma: float | None = No
     data.qvel[:] = 0.0
     if model.na:
         data.act[:] = 0.0
+    if model.geom_type[index.floor_geom] == mujoco.mjtGeom.mjGEOM_HFIELD:
+        mujoco.mj_kinematics(model, data)
+        data.qpos[a + 2] += terrain_lift(model, data, index)
     mujoco.mj_forward(model, data)
+
+
+#: Points of a wheel's footprint probed for the terrain: (distance from below the centre as a
+#: share of the radius, number of directions).
+_FOOTPRINT = ((0.0, 1), (1.0 / 3.0, 6), (2.0 / 3.0, 8), (1.0, 12))
+
+
+def floor_height(model, data, index: SnakeIndex, x: float, y: float) -> float | None:
+    """Height of the floor at (x, y), m, from a ray cast down onto the ``floor`` geom.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    data : mujoco.MjData
+        After a kinematics pass (the floor's pose).
+    index : SnakeIndex
+    x, y : float
+        m, world frame.
+
+    Returns
+    -------
+    float or None
+        None where the floor is not below (x, y) (off a height field's square).
+    """
+    f = index.floor_geom
+    if model.geom_type[f] != mujoco.mjtGeom.mjGEOM_HFIELD:
+        return float(data.geom_xpos[f][2])
+    hid = int(model.geom_dataid[f])
+    top = float(data.geom_xpos[f][2] + model.hfield_size[hid][2]) + 1.0
+    dist = mujoco.mj_rayHfield(model, data, f, np.array([x, y, top]), np.array([0.0, 0.0, -1.0]))
+    return None if dist < 0 else top - float(dist)
+
+
+def terrain_lift(model, data, index: SnakeIndex) -> float:
+    """How far to raise the snake (m, negative: lower) so that it just clears the floor.
+
+    The floor is probed by rays at the points :data:`_FOOTPRINT` of each wheel's footprint: a
+    sphere of radius r centred at c clears a point of height h at horizontal distance d when
+    ``c_z - sqrt(r^2 - d^2) >= h``.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    data : mujoco.MjData
+        After a kinematics pass of the snake's pose.
+    index : SnakeIndex
+
+    Returns
+    -------
+    float
+        m, including :data:`TERRAIN_CLEARANCE`; 0 if no wheel is above the floor.
+    """
+    need = -math.inf
+    for g in index.wheel_geom:
+        c = data.geom_xpos[g]
+        r = float(model.geom_size[g][0])
+        for share, count in _FOOTPRINT:
+            d = share * r
+            for i in range(count):
+                a = 2.0 * math.pi * i / count
+                h = floor_height(model, data, index, c[0] + d * math.cos(a), c[1] + d * math.sin(a))
+                if h is not None:
+                    need = max(need, h + math.sqrt(max(0.0, r * r - d * d)) - float(c[2]))
+    return 0.0 if need == -math.inf else need + TERRAIN_CLEARANCE
 
 
 def rc_pose(data, index: SnakeIndex) -> np.ndarray:
@@ -416,15 +716,24 @@ def wheel_loads(data, index: SnakeIndex) -> tuple[np.ndarray, np.ndarray]:
 
 __all__ = [
     "GAMMA",
+    "GRAVITY",
     "MODELS_DIR",
     "SCENE_PATH",
     "SEGMENTS",
+    "TERRAIN_CLEARANCE",
     "WHEELS",
     "SnakeIndex",
+    "Terrain",
     "build_mjcf",
     "build_model",
+    "floor_height",
+    "load_terrain",
+    "perturb_mjcf",
     "rc_pose",
     "settle_pose",
+    "slope_gravity",
     "snake_index",
+    "terrain_heights",
+    "terrain_lift",
     "wheel_loads",
 ]

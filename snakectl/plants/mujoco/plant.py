@@ -11,6 +11,14 @@ model (wheel and axle frame velocities, axle directions) are computed by MuJoCo 
 Readings come from qpos/qvel (not from the one-step-stale poses ``xpos``/``xmat``): the pose of
 R_c is the free joint's position (the mid-segment frame origin is P_c) and its yaw plus gamma*,
 unwrapped to a continuous angle.
+
+The MuJoCo-only perturbations (``physical``) are built into the model
+(:func:`~snakectl.plants.mujoco.model.perturb_mjcf`: per-wheel friction, payloads, slope, rough
+floor, torque limit), except the pushes, which act during the run: a push of the control
+instants ``t_s <= t_k < t_s + D`` (D its duration rounded to whole control periods, at least
+one) is a force ``data.xfrc_applied`` on its segment's centre of mass over their physics steps.
+Both loops apply it at the same physics steps: :meth:`MujocoPlant.step` splits its steps at push
+boundaries, and :meth:`MujocoPlant.run_compiled` ends its chunk at the next one.
 """
 
 from __future__ import annotations
@@ -22,11 +30,23 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from snakectl.control.base import CompiledController
+from snakectl.control.base import CMD, CompiledController
+from snakectl.core.rng import stream
 from snakectl.core.stop import Stop, StopReason, near_singular_stop, non_finite_stop
 from snakectl.plants.base import M_PHI, STATE_SIZE, Geometry, PlantError
 from snakectl.plants.mujoco import kernels as K
-from snakectl.plants.mujoco.model import GAMMA, SEGMENTS, WHEELS, build_model, settle_pose, snake_index
+from snakectl.plants.mujoco.model import (
+    GAMMA,
+    SEGMENTS,
+    WHEELS,
+    build_model,
+    load_terrain,
+    perturb_mjcf,
+    settle_pose,
+    snake_index,
+    terrain_heights,
+)
+from snakectl.plants.mujoco.perturbations import PhysicalPerturbations
 from snakectl.plants.mujoco.spec import LINK_RADIUS, WHEEL_WIDTH, MujocoPlantSpec, physics_substeps
 
 #: Rows per block of the slip log (it grows block by block).
@@ -50,6 +70,42 @@ def _add_slip_sensors(root) -> None:
         root.sensor.add("frameyaxis", name=f"slip_lateral_{seg}", objtype="xbody", objname=body)
         root.sensor.add("framezaxis", name=f"slip_up_{seg}", objtype="xbody", objname=body)
     root.sensor.add("frameangvel", name="slip_angvel_mid", objtype="xbody", objname=root.find("body", "mid"))
+
+
+def _horizontal_force(magnitude: float, direction_deg: float) -> np.ndarray:
+    """A horizontal force (N, world frame) of a magnitude (N) along a direction (degrees from +x)."""
+    a = math.radians(direction_deg)
+    return float(magnitude) * np.array([math.cos(a), math.sin(a), 0.0])
+
+
+@dataclass(frozen=True)
+class PushSchedule:
+    """The pushes of a run on its physics-step axis, for one control period.
+
+    Attributes
+    ----------
+    dt : float
+        Control period, s.
+    n_sub : int
+        Physics steps per control period.
+    windows : tuple of (int, int)
+        Per push, the physics steps ``[first, end)`` it acts over: those of its control instants.
+    boundaries : tuple of int
+        Every first and end step, sorted: where the applied forces change.
+    """
+
+    dt: float
+    n_sub: int
+    windows: tuple
+    boundaries: tuple
+
+    def active(self, step: int) -> list[int]:
+        """The pushes acting at physics step ``step`` (0 = the step after t = 0)."""
+        return [i for i, (a, b) in enumerate(self.windows) if a <= step < b]
+
+    def next_boundary(self, step: int) -> int | None:
+        """The first boundary after ``step``, or None."""
+        return next((b for b in self.boundaries if b > step), None)
 
 
 @dataclass(frozen=True)
@@ -83,13 +139,71 @@ class MujocoPlant:
         Validated settings; the defaults when omitted.
     gamma : float
         gamma*, rad: places R_c (the site r_c) on the mid body.
+    physical : PhysicalPerturbations, optional
+        The MuJoCo-only perturbations; None (or one that :meth:`~PhysicalPerturbations.is_null`)
+        builds exactly the unperturbed model.
+    seed : int
+        The scenario's seed: the wheel frictions and the terrain are drawn from its streams
+        ``"wheel_friction"`` and ``"terrain"``.
+
+    Attributes
+    ----------
+    wheel_friction : ndarray, shape (6,)
+        Sliding friction coefficient of each wheel's contact, order :data:`WHEELS` (all
+        ``spec.friction`` unless ``physical.wheel_friction`` draws them).
+    force_limit : float
+        Torque range +- of the joint servos, N m (``physical.torque_limit_nm`` or
+        ``spec.force_limit``).
+    terrain : Terrain or None
+        The rough floor's heights, if any.
     """
 
     name = "mujoco"
 
-    def __init__(self, spec: MujocoPlantSpec | None = None, gamma: float = GAMMA):
+    def __init__(
+        self,
+        spec: MujocoPlantSpec | None = None,
+        gamma: float = GAMMA,
+        physical: PhysicalPerturbations | None = None,
+        seed: int = 0,
+    ):
         self.spec = MujocoPlantSpec() if spec is None else spec
-        self.model = build_model(self.spec, edit=_add_slip_sensors, gamma=gamma)
+        self.physical = None if physical is None or physical.is_null() else physical
+        self.seed = int(seed)
+        p = self.physical
+        drawn = None
+        if p is not None and p.wheel_friction is not None:
+            lo, hi = (float(v) for v in p.wheel_friction)
+            drawn = stream(self.seed, "wheel_friction").uniform(lo, hi, len(WHEELS))
+        rough = None if p is None or p.floor is None else p.floor.roughness
+        self.terrain = None if rough is None else terrain_heights(rough, self.seed)
+        if p is None:
+            edit = _add_slip_sensors
+        else:
+
+            def edit(root):
+                perturb_mjcf(root, self.spec, p, drawn, self.terrain)
+                _add_slip_sensors(root)
+
+        self.model = build_model(self.spec, edit=edit, gamma=gamma)
+        if self.terrain is not None:
+            load_terrain(self.model, self.terrain)
+        mu = np.full(len(WHEELS), float(self.spec.friction)) if drawn is None else drawn
+        mu.setflags(write=False)
+        self.wheel_friction = mu
+        limit = None if p is None else p.torque_limit_nm
+        self.force_limit = float(self.spec.force_limit if limit is None else limit)
+        self._pushes = [] if p is None else list(p.pushes)
+        self._push_body = [
+            mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, push.body) for push in self._pushes
+        ]
+        missing = [push.body for push, b in zip(self._pushes, self._push_body, strict=True) if b < 0]
+        if missing:
+            raise ValueError(f"a push names a body the model does not have: {missing[0]!r}")
+        self._push_force = [_horizontal_force(push.force_n, push.direction_deg) for push in self._pushes]
+        self._push_schedules: dict[float, PushSchedule] = {}
+        self._push_steps = np.zeros(len(self._pushes), dtype=np.int64)
+        self._control_dt: float | None = None
         self.data = mujoco.MjData(self.model)
         self.index = snake_index(self.model)
         self.gamma = float(gamma)
@@ -149,20 +263,34 @@ class MujocoPlant:
     def reset(self, g0, phi0) -> None:
         m, d, ix = self.model, self.data, self.index
         mujoco.mj_resetData(m, d)
-        settle_pose(m, d, ix, np.asarray(g0, float), np.asarray(phi0, float), self.gamma)
+        phi0 = np.asarray(phi0, float)
+        settle_pose(m, d, ix, np.asarray(g0, float), phi0, self.gamma)
         d.ctrl[:] = 0.0
         # a failure at rest is reported once, as the PlantError below, without MuJoCo's own log line
         log = logging.getLogger("absl")
         level = log.level
         log.setLevel(logging.ERROR)
         try:
-            for _ in range(round(self.spec.settle_s / self.timestep)):
-                mujoco.mj_step(m, d)
+            n_settle = round(self.spec.settle_s / self.timestep)
+            if self.physical is None:
+                for _ in range(n_settle):
+                    mujoco.mj_step(m, d)
+            else:
+                # a slope, a payload or the tilt of a rough floor loads the joints at rest:
+                # the zero command's joint-angle hold (as in the run) keeps phi0, where the bare
+                # velocity servos would let the snake fold and roll away while it settles
+                kh, q, a = self.spec.hold_gain, ix.phi_qpos, ix.phi_actuator
+                for _ in range(n_settle):
+                    d.ctrl[a] = kh * (phi0 - d.qpos[q])
+                    mujoco.mj_step(m, d)
         finally:
             log.setLevel(level)
         self._check_warnings("settling")
+        if self.physical is not None:
+            self._check_settled_upright()
         d.time = 0.0
         self.time = 0.0
+        self._push_steps[:] = 0
         col = self.layout.columns
         iv = np.zeros(K.N_IV, dtype=np.int64)
         iv[K.I_ROOT] = ix.root_qpos
@@ -188,7 +316,10 @@ class MujocoPlant:
         # physics steps an instant still owes after a chunk returned to grow the slip log
         self._meas = np.empty(STATE_SIZE)
         self._pending = np.zeros(1, dtype=np.int64)
-        st[K.S_R1], st[K.S_R2] = d.qpos[ix.phi_qpos[0]], d.qpos[ix.phi_qpos[1]]
+        if self.physical is None:
+            st[K.S_R1], st[K.S_R2] = d.qpos[ix.phi_qpos[0]], d.qpos[ix.phi_qpos[1]]
+        else:  # the hold goes on from the settling's reference
+            st[K.S_R1], st[K.S_R2] = phi0
         self._iv, self._fv, self._st = iv, fv, st
         self._lifted = np.zeros(6, dtype=np.int64)
         self._blocks = [np.empty((_BLOCK, self.layout.width))]
@@ -221,7 +352,67 @@ class MujocoPlant:
             self._blocks[-1],
         )
 
-    def _physics(self, n, u1, u2):
+    def _check_settled_upright(self) -> None:
+        """Refuse a perturbed snake that tipped over while settling (a payload high up, a steep
+        slope): the loop's tip-over check would otherwise stop the run at its first step."""
+        d = self.data
+        for j, seg in enumerate(SEGMENTS):
+            up_z = float(d.xmat[self.index.segment_body[j]][8])
+            if up_z < self._up_cos:
+                tilt = math.degrees(math.acos(max(-1.0, min(1.0, up_z))))
+                raise PlantError(
+                    StopReason.TIPPED_OVER,
+                    f"the {seg} segment tilted by {tilt:.1f} degrees while settling "
+                    f"(more than tilt_limit_rad = {self.spec.tilt_limit_rad:g} rad)",
+                )
+
+    # -- pushes -----------------------------------------------------------------------------------
+    def push_schedule(self, dt: float) -> PushSchedule | None:
+        """The pushes on the physics-step axis for a control period dt (s), or None without any.
+
+        A push acts over the control instants of :meth:`PushSpec.instants`.
+        """
+        if not self._pushes:
+            return None
+        sched = self._push_schedules.get(dt)
+        if sched is None:
+            n_sub = physics_substeps(dt, self.timestep)
+            windows = []
+            for push in self._pushes:
+                k0, periods = push.instants(dt)
+                windows.append((k0 * n_sub, (k0 + periods) * n_sub))
+            boundaries = tuple(sorted({b for w in windows for b in w}))
+            sched = PushSchedule(dt=float(dt), n_sub=n_sub, windows=tuple(windows), boundaries=boundaries)
+            self._push_schedules[dt] = sched
+        return sched
+
+    def _apply_pushes(self, sched: PushSchedule, step: int) -> list[int]:
+        """Set ``xfrc_applied`` of the pushed segments to the pushes acting at ``step``."""
+        active = sched.active(step)
+        xfrc = self.data.xfrc_applied
+        for b in set(self._push_body):
+            xfrc[b, :] = 0.0
+        for i in active:
+            xfrc[self._push_body[i], :3] += self._push_force[i]
+        return active
+
+    def _physics(self, n, u1, u2, sched: PushSchedule | None = None):
+        """Run n physics steps holding (u1, u2), growing the slip log as needed; with pushes, in
+        pieces between their boundaries, each with its forces applied."""
+        if sched is None:
+            self._physics_steps(n, u1, u2)
+            return
+        end = self._steps + n
+        while self._steps < end:
+            s = self._steps
+            active = self._apply_pushes(sched, s)
+            b = sched.next_boundary(s)
+            try:
+                self._physics_steps((end if b is None else min(end, b)) - s, u1, u2)
+            finally:
+                self._push_steps[active] += self._steps - s
+
+    def _physics_steps(self, n, u1, u2):
         """Run n physics steps holding (u1, u2), growing the slip log as needed."""
         left = n
         while left > 0:
@@ -236,7 +427,8 @@ class MujocoPlant:
 
     def step(self, phi_dot_cmd, dt) -> None:
         n = physics_substeps(dt, self.timestep)
-        self._physics(n, float(phi_dot_cmd[0]), float(phi_dot_cmd[1]))
+        self._control_dt = float(dt)
+        self._physics(n, float(phi_dot_cmd[0]), float(phi_dot_cmd[1]), self.push_schedule(dt))
         self._check_warnings(f"t = {self.time:.4f} s")
 
     def run_compiled(
@@ -276,6 +468,24 @@ class MujocoPlant:
         """
         n = ref.t.size
         k1 = min(n, k + _CHUNK)
+        self._control_dt = float(dt)
+        sched = self.push_schedule(dt)
+        active: list[int] = []
+        if sched is not None:
+            if self._pending[0] > 0:
+                # steps owed by the last instant (a LOG_FULL return) are taken here, under that
+                # instant's pushes, so that the chunk below starts on an instant's boundary
+                owed = int(self._pending[0])
+                self._pending[0] = 0
+                try:
+                    self._physics(owed, float(self._out[CMD]), float(self._out[CMD + 1]), sched)
+                except PlantError as exc:
+                    return k, Stop(exc.reason, str(exc))
+            active = self._apply_pushes(sched, self._steps)
+            b = sched.next_boundary(self._steps)
+            if b is not None:
+                k1 = min(k1, k + max(1, (b - self._steps) // sched.n_sub))
+        steps0 = self._steps
         if self._refs is None or self._refs[0] is not ref:
             arrays = (ref.t, ref.g_r, ref.v_r, ref.eta_r, ref.eta_r_dot)
             self._refs = (ref, *(np.ascontiguousarray(a) for a in arrays))
@@ -305,6 +515,8 @@ class MujocoPlant:
             self._pending,
         )
         self.time = self._steps * self.timestep
+        if active:
+            self._push_steps[active] += self._steps - steps0
         if code == K.LOG_FULL:
             self._blocks.append(np.empty((_BLOCK, self.layout.width)))
         elif code == K.NEAR_SINGULAR:
@@ -368,6 +580,77 @@ class MujocoPlant:
             self.gamma,
         )
         return row
+
+    def perturbation_facts(self, dt: float | None = None) -> dict:
+        """What the MuJoCo-only perturbations actually did, for the run's summary.
+
+        Parameters
+        ----------
+        dt : float, optional
+            Control period, s, that places the pushes on the control instants; by default the
+            one of the last :meth:`step` or :meth:`run_compiled` (before any, the pushes are
+            given as requested).
+
+        Returns
+        -------
+        dict
+            Empty when unperturbed. Else ``snake_mass_kg`` (payloads included) and
+            ``gravity_m_s2`` (3, world frame), and as they apply: ``wheel_friction`` (by wheel
+            name), ``payload`` (``mass_kg`` in total, and per item ``segment``, ``mass_kg``,
+            ``offset_m``), ``terrain`` (``grid`` shape, ``extent_m``, ``spacing_m``,
+            ``height_std_m``, ``height_min_m``, ``height_max_m``), ``torque_limit_nm``, and
+            ``pushes``: per push ``body``, ``t_start_s`` and ``t_end_s`` (the control instants it
+            acts on, end excluded), ``force_n`` (3, N, world), ``applied_s`` (physics time it
+            acted so far) and ``impulse_n_s`` (3, N s: force x applied_s).
+        """
+        p = self.physical
+        if p is None:
+            return {}
+        out: dict = {
+            "snake_mass_kg": float(np.sum(self.model.body_mass)),
+            "gravity_m_s2": [float(v) for v in self.model.opt.gravity],
+        }
+        if p.wheel_friction is not None:
+            out["wheel_friction"] = {w: float(mu) for w, mu in zip(WHEELS, self.wheel_friction, strict=True)}
+        if p.payload:
+            out["payload"] = {
+                "mass_kg": float(sum(load.mass_kg for load in p.payload)),
+                "items": [
+                    {
+                        "segment": load.segment,
+                        "mass_kg": float(load.mass_kg),
+                        "offset_m": load.position(self.spec.link_length),
+                    }
+                    for load in p.payload
+                ],
+            }
+        if self.terrain is not None:
+            out["terrain"] = self.terrain.facts()
+        if p.torque_limit_nm is not None:
+            out["torque_limit_nm"] = self.force_limit
+        if self._pushes:
+            dt = self._control_dt if dt is None else float(dt)
+            sched = None if dt is None else self.push_schedule(dt)
+            items = []
+            for i, push in enumerate(self._pushes):
+                if sched is None:
+                    t0, t1 = float(push.t_s), float(push.t_s + push.duration_s)
+                else:
+                    a, b = sched.windows[i]
+                    t0, t1 = a * self.timestep, b * self.timestep
+                applied = int(self._push_steps[i]) * self.timestep
+                items.append(
+                    {
+                        "body": push.body,
+                        "t_start_s": t0,
+                        "t_end_s": t1,
+                        "force_n": [float(v) for v in self._push_force[i]],
+                        "applied_s": applied,
+                        "impulse_n_s": [float(v) * applied for v in self._push_force[i]],
+                    }
+                )
+            out["pushes"] = items
+        return out
 
     def liftoff_fraction(self) -> np.ndarray:
         """Share of the physics steps since t = 0 at which each wheel was lifted off (order WHEELS)."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, ClassVar, Literal
 
+import numpy as np
 from pydantic import Field, ValidationInfo, field_validator
 
 from snakectl.core.spec import Spec, bounded
@@ -32,7 +33,8 @@ class MujocoPlantSpec(Spec):
     type: Literal["mujoco"] = "mujoco"
     """``mujoco``: the MJCF snake of ``models/`` on MuJoCo contact physics."""
     link_length: bounded(0.0, 100.0) = _DEFAULT.link_length
-    """Axle-to-adjacent-joint distance L, m, at most 100 (the controller's model assumes 1)."""
+    """Axle-to-adjacent-joint distance L, m, at most 100 (the controller believes the same L unless
+    `perturbations.model_mismatch` says otherwise)."""
     wheel_radius: bounded(0.0, 10.0) = _DEFAULT.wheel_radius
     """Wheel radius, m, at most 10; also the height of the axles above the floor."""
     track: bounded(WHEEL_WIDTH, 100.0) = _DEFAULT.track
@@ -93,6 +95,8 @@ class MujocoPlantSpec(Spec):
     supports_continuous: ClassVar[bool] = False
     #: The plant keeps a slip log: its runs have ``metrics.slip``.
     keeps_slip_log: ClassVar[bool] = True
+    #: Friction per wheel, payloads, floors and pushes are built into the MuJoCo model.
+    supports_physical_perturbations: ClassVar[bool] = True
 
     @field_validator("solref_timeconst")
     @classmethod
@@ -110,13 +114,19 @@ class MujocoPlantSpec(Spec):
         tc = 2.0 * self.timestep if self.solref_timeconst is None else float(self.solref_timeconst)
         return (tc, float(self.solref_dampratio))
 
-    def validation_problem(self, dt: float, duration: float, gamma: float, g0, phi0):
+    def validation_problem(
+        self, dt: float, duration: float, gamma: float, g0, phi0, physical=None, seed: int = 0
+    ):
         """Why this plant cannot run a scenario, found before anything runs, or None.
 
         Bounds the physics steps (per control period and per run) and the slip log's memory,
         compiles the model, and lets the snake settle when that is cheap (at most
         :data:`MAX_VALIDATION_SETTLE_STEPS` steps, about 0.1 s), so that settings MuJoCo rejects
-        or that make the snake fall over at rest are refused as bad input.
+        or that make the snake fall over at rest are refused as bad input. With MuJoCo-only
+        perturbations, the model compiled and settled is the perturbed one, and a terrain grid
+        too large, a snake starting off the terrain, a push on a body the model lacks or one
+        starting after the run are refused; on a perturbed model the settled snake must also
+        be upright and at rest (a P_c speed below :data:`MAX_SETTLED_SPEED`).
 
         Parameters
         ----------
@@ -128,11 +138,17 @@ class MujocoPlantSpec(Spec):
             gamma*, rad.
         g0, phi0 : array_like
             The initial pose (m, m, rad) and shape (rad).
+        physical : PhysicalPerturbations, optional
+            The scenario's MuJoCo-only perturbations.
+        seed : int
+            The scenario's seed (the perturbations' random draws).
 
         Returns
         -------
         tuple (key, problem, fix) or None
-            ``key`` relative to ``plant`` (None: the plant as a whole).
+            ``key`` relative to ``plant`` (None: the plant as a whole); a perturbation's key is
+            ``perturbations.<its key>`` (e.g. ``perturbations.floor.roughness.wavelength_m``),
+            for the caller to place in the scenario.
         """
         per_period = physics_substeps(dt, self.timestep)
         if per_period > MAX_SUBSTEPS:
@@ -157,13 +173,25 @@ class MujocoPlantSpec(Spec):
                 f"{1.0 / self.timestep:g} Hz",
                 f"set plant.slip_rate_hz <= {1.0 / self.timestep:g}, or null for every physics step.",
             )
+        if physical is not None and physical.is_null():
+            physical = None
+        if physical is not None:
+            found = self._perturbation_problem(physical, duration, g0, dt)
+            if found is not None:
+                return found
         from snakectl.plants.base import PlantError
         from snakectl.plants.mujoco.plant import MujocoPlant
 
         try:
-            plant = MujocoPlant(self, gamma)
+            plant = MujocoPlant(self, gamma, physical=physical, seed=seed)
         except ValueError as exc:  # MuJoCo's compiler: name the setting behind the element
             text = " ".join(str(exc).split())
+            if "'payload_" in text:
+                return (
+                    "perturbations.payload",
+                    f"MuJoCo does not compile the model with the payload ({text})",
+                    "raise the payload's mass_kg (MuJoCo refuses masses and inertias below 1e-15).",
+                )
             return _compile_key(text), f"MuJoCo does not compile the model ({text})", _COMPILE_FIX
         stride = plant.log_stride
         rows = total / stride
@@ -179,11 +207,83 @@ class MujocoPlantSpec(Spec):
             try:
                 plant.reset(g0, phi0)
             except PlantError as exc:
+                if physical is not None:
+                    return (
+                        "perturbations",
+                        f"with its perturbations, the snake does not settle on its wheels in settle_s = "
+                        f"{self.settle_s:g} s ({exc})",
+                        _PERTURBED_SETTLE_FIX,
+                    )
                 return (
                     None,
                     f"the snake does not settle on its wheels in settle_s = {self.settle_s:g} s ({exc})",
                     "keep the masses, friction, wheel radius, contact settings and timestep near their "
                     "defaults (README, 'MuJoCo contact physics').",
+                )
+            if physical is not None:
+                a = plant.index.root_dof
+                speed = float(np.linalg.norm(plant.data.qvel[a : a + 3]))
+                if speed > MAX_SETTLED_SPEED:
+                    slope = physical.floor is not None and physical.floor.slope_deg > 0.0
+                    return (
+                        "perturbations.floor.slope_deg" if slope else "perturbations",
+                        f"with its perturbations, the snake still moves at {speed:.3g} m/s after settling "
+                        f"for settle_s = {self.settle_s:g} s (it slides or rolls away at rest)",
+                        _PERTURBED_SETTLE_FIX,
+                    )
+        return None
+
+    def _perturbation_problem(self, physical, duration: float, g0, dt: float | None = None):
+        """The checks of :meth:`validation_problem` on the perturbations alone (nothing built);
+        dt (s), when given, places the pushes on the control instants."""
+        from snakectl.plants.mujoco.perturbations import MAX_TERRAIN_POINTS, PUSH_BODIES, terrain_grid
+
+        rough = None if physical.floor is None else physical.floor.roughness
+        if rough is not None:
+            n = terrain_grid(rough)[0]
+            if n > MAX_TERRAIN_POINTS:
+                cells = MAX_TERRAIN_POINTS - 1
+                lam, ext = rough.wavelength_m, rough.extent_m
+                return (
+                    "perturbations.floor.roughness.wavelength_m",
+                    f"a rough floor of wavelength {lam:g} m over +-{ext:g} m needs a grid of {n} x {n} "
+                    f"points (spacing <= wavelength / 8), more than {MAX_TERRAIN_POINTS} x "
+                    f"{MAX_TERRAIN_POINTS}",
+                    f"raise wavelength_m to at least {16.0 * ext / cells:.4g} m, or lower extent_m to at "
+                    f"most {cells * lam / 16.0:.4g} m.",
+                )
+            # every wheel lies within 2 L + track / 2 + r of P_c (= R_c's origin)
+            reach = 2.0 * self.link_length + 0.5 * self.track + self.wheel_radius
+            x, y = float(g0[0]), float(g0[1])
+            if max(abs(x), abs(y)) + reach > rough.extent_m:
+                return (
+                    "perturbations.floor.roughness.extent_m",
+                    f"the snake starting at ({x:g}, {y:g}) m reaches {reach:.3g} m around it, beyond the "
+                    f"rough floor's square of +-{rough.extent_m:g} m",
+                    f"raise extent_m to at least {max(abs(x), abs(y)) + reach:.4g} m, or start the snake "
+                    "nearer the origin.",
+                )
+        for i, push in enumerate(physical.pushes):
+            if push.body not in PUSH_BODIES:
+                return (
+                    f"perturbations.pushes[{i}].body",
+                    f"the model has no body {push.body!r} to push",
+                    f"push one of {', '.join(PUSH_BODIES)}.",
+                )
+            if push.t_s >= duration:
+                return (
+                    f"perturbations.pushes[{i}].t_s",
+                    f"the push starts at t = {push.t_s:g} s, not before the run ends ({duration:g} s): it "
+                    "would never act",
+                    f"set t_s below {duration:g} s, or remove the push.",
+                )
+            # the run's last instant t = duration holds no command: a push starting there never acts
+            if dt is not None and push.instants(dt)[0] >= round(duration / dt):
+                return (
+                    f"perturbations.pushes[{i}].t_s",
+                    f"the push starts at t = {push.t_s:g} s, whose first control instant is the run's last "
+                    f"(t = {duration:g} s), after which no physics step runs: it would never act",
+                    f"set t_s at most {duration - dt:g} s, or remove the push.",
                 )
         return None
 
@@ -206,6 +306,14 @@ MAX_PHYSICS_STEPS = 5e7
 MAX_SLIP_LOG_BYTES = 2.0 * 2**30
 #: Validation lets the snake settle when it takes at most this many physics steps (~0.1 s).
 MAX_VALIDATION_SETTLE_STEPS = 20_000
+
+#: A perturbed snake still moving faster than this at the end of settling is refused, m/s.
+MAX_SETTLED_SPEED = 0.01
+
+_PERTURBED_SETTLE_FIX = (
+    "lower the slope (perturbations.floor.slope_deg) below atan(friction), lighten or lower the payloads, "
+    "smooth the terrain (perturbations.floor.roughness), or lengthen plant.settle_s."
+)
 
 _COMPILE_FIX = (
     "raise plant.segment_mass, plant.wheel_mass, plant.wheel_radius or plant.link_length towards their "
@@ -255,6 +363,7 @@ def physics_substeps(dt: float, timestep: float) -> int:
 __all__ = [
     "LINK_RADIUS",
     "MAX_PHYSICS_STEPS",
+    "MAX_SETTLED_SPEED",
     "MAX_SLIP_LOG_BYTES",
     "MAX_SUBSTEPS",
     "MAX_VALIDATION_SETTLE_STEPS",
