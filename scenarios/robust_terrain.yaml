@@ -1,11 +1,12 @@
 # The straight line of straight_line.yaml (time-scaled by 16, 250 Hz, TF law of Section V) on
-# rough ground: a seeded height field of 5 mm RMS with bumps of about 0.5 m, tilted by 2 degrees
-# across the path (downhill to the right), each wheel's friction coefficient drawn from
-# [0.6, 1.0], and a 1 kg payload riding 5 cm above the head axle. On the flat floor the same
+# rough ground: a seeded height field of 0.5 mm RMS with bumps of about 0.5 m, each wheel's
+# friction coefficient drawn from [0.6, 1.0], and a 1 kg payload riding 5 cm above the head axle.
+# The floor is level: on a rough floor tilted by even 1 degree the rigid snake does not come to
+# rest on its wheels (README, "Robustness"), and validate refuses it. On the flat floor the same
 # run gives max ||z|| = 0.049 and a position error of 0.719 m (straight_line.yaml).
 name: robust_terrain
 description: >
-  Straight line on MuJoCo over rough, sloped ground, uneven wheel friction, a payload on the head.
+  Straight line on MuJoCo over rough ground (0.5 mm RMS), uneven wheel friction, a payload on the head.
 duration: 50.0
 time_scale: 16.0
 control_rate_hz: 250.0

@@ -22,6 +22,7 @@ import math
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -701,6 +702,20 @@ REFUSED = [
         ("undulation",),
         id="model_mismatch_on_the_open_loop_gait",
     ),
+    pytest.param(
+        PAPER,
+        {"control_mode": "zoh", "duration": 1.0, "perturbations": {"delay": {"actuation_s": 1.0}}},
+        "perturbations.delay.actuation_s",
+        ("shorter than the run",),
+        id="a_delay_as_long_as_the_run",
+    ),
+    pytest.param(
+        PAPER,
+        {"control_mode": "zoh", "perturbations": {"sensor_noise": {"bias": {"phi": [0.0, 4.18879]}}}},
+        "perturbations.sensor_noise.bias.phi",
+        ("singular",),
+        id="a_bias_that_makes_the_measured_shape_singular",
+    ),
 ]
 
 
@@ -708,3 +723,50 @@ REFUSED = [
 def test_validate_refuses_perturbations_the_run_cannot_apply(source, changes, key, expect, tmp_path):
     path = write_scenario(tmp_path, source, changes)
     assert_refused(run_cli("validate", str(path)), str(path), key, *expect)
+
+
+# --------------------------------------------------------------------------- push recovery
+
+
+def _push_metrics(pushes, t, zn):
+    om = OnlineMetrics([(0.0, float(t[-1]) + 1.0)], pushes=pushes)
+    n = t.size
+    run = SimpleNamespace(
+        t=t,
+        z_norm=zn,
+        z=np.column_stack([zn, np.zeros((n, 4))]),
+        g=np.zeros((n, 3)),
+        phi=np.tile([2.0, -2.0], (n, 1)),
+        phi_dot=np.zeros((n, 2)),
+        command=np.zeros((n, 2)),
+        applied=np.zeros((n, 2)),
+        perturbed=None,
+        ref=SimpleNamespace(g_r=np.zeros((n, 3))),
+    )
+    om.add(run)
+    return om.result()
+
+
+def test_push_recovery_is_measured_against_the_value_before_the_push():
+    """||z|| = 0.1 before a push over [1, 1.5), up to 1 during it, then decaying: recovery is the
+    first instant from the push's end at or below 0.1; a push at t = 0 has a peak but nothing to
+    recover to; two pushes starting together are each watched until the next later one."""
+    t = np.arange(0.0, 10.0, 0.01)
+    zn = np.where(t < 1.0, 0.1, np.where(t < 1.5, 1.0, np.exp(-(t - 1.5))))
+    m = _push_metrics([(1.0, 1.5)], t, zn)
+    (p,) = m["pushes"]
+    assert p["z_before"] == 0.1 and p["z_peak"] == 1.0
+    want = t[(t >= 1.5) & (zn <= 0.1)][0] - 1.5  # ln 10 = 2.30 s
+    assert p["recovery_s"] == pytest.approx(want) and abs(want - math.log(10.0)) < 0.011
+    assert m["push_recovery_s_max"] == p["recovery_s"] and m["push_z_peak_max"] == 1.0
+    # not recovered before the next push: None, and the maximum says so
+    m = _push_metrics([(1.0, 1.5), (2.0, 2.5)], t, zn)
+    assert m["pushes"][0]["recovery_s"] is None and m["push_recovery_s_max"] is None
+    # at t = 0: its peak, no recovery
+    m = _push_metrics([(0.0, 0.5)], t, zn)
+    assert m["pushes"][0]["z_before"] is None and m["pushes"][0]["z_peak"] == 1.0
+    assert m["pushes"][0]["recovery_s"] is None and m["push_z_peak_max"] == 1.0
+    # two pushes at once: the same window for both, in the scenario's order
+    m = _push_metrics([(1.0, 1.5), (1.0, 1.2)], t, zn)
+    assert [p["t_end_s"] for p in m["pushes"]] == [1.5, 1.2]
+    assert all(p["z_peak"] == 1.0 and p["recovery_s"] is not None for p in m["pushes"])

@@ -162,10 +162,12 @@ class _PushWatch:
         if np.any(before):
             self.z_before = float(zn[before][-1])
         after = (t >= self.t0 - 1e-12) & (t < self.t_next - 1e-12) & np.isfinite(zn)
-        if not np.any(after) or self.z_before is None:
+        if not np.any(after):
             return
         ta, za = t[after], zn[after]
-        back = np.flatnonzero((ta >= self.t1 - 1e-12) & (za <= self.z_before))
+        # a push at t = 0 has no value before it to recover to: its peak only
+        level = -np.inf if self.z_before is None else self.z_before
+        back = np.flatnonzero((ta >= self.t1 - 1e-12) & (za <= level))
         upto = za if back.size == 0 else za[: back[0] + 1]
         peak = float(upto.max())
         self.z_peak = peak if self.z_peak is None else max(self.z_peak, peak)
@@ -203,10 +205,11 @@ class OnlineMetrics:
         Control period, s: the applied rates' slew is their change per period divided by it (else by
         the samples' time differences).
     pushes : sequence of (t0, t1), optional
-        The control instants ``[t0, t1)`` (s) each push acts on: the ``pushes`` block (per push
-        ``z_before``, ``z_peak``, ``recovery_s``: from t1 until ||z|| is back at or below
-        ``z_before``, None if it is not before the next push or the run's end),
-        ``push_recovery_s_max`` (None if any did not recover) and ``push_z_peak_max``.
+        The control instants ``[t0, t1)`` (s) each push acts on: the ``pushes`` block, in the
+        scenario's order (per push ``z_before``, ``z_peak``, ``recovery_s``: from t1 until ||z||
+        is back at or below ``z_before``, None if it is not before the next later push or the
+        run's end, or if the push starts at t = 0), ``push_recovery_s_max`` (None if any did not
+        recover) and ``push_z_peak_max`` (None if a push had no sample).
     """
 
     #: Samples kept before a row boundary for its typical per-sample change of z.
@@ -214,9 +217,12 @@ class OnlineMetrics:
 
     def __init__(self, rows, ctrl_limit: float | None = None, pushes=(), dt: float | None = None):
         rows = [(float(a), float(b)) for a, b in rows]
-        pushes = sorted((float(a), float(b)) for a, b in pushes)
-        nxt = [a for a, _ in pushes[1:]] + [np.inf] * bool(pushes)
-        self._pushes = [_PushWatch(a, b, c) for (a, b), c in zip(pushes, nxt, strict=True)]
+        pushes = [(float(a), float(b)) for a, b in pushes]
+        starts = [a for a, _ in pushes]
+        # each push is watched until the next one that starts later (pushes together share it)
+        self._pushes = [
+            _PushWatch(a, b, min((c for c in starts if c > a + 1e-12), default=np.inf)) for a, b in pushes
+        ]
         self.windows = [_Window(a, b) for a, b in rows]
         self._pending = sorted({a for a, _ in rows[1:]})  # breakpoints not reached yet
         self._jumps: list[dict] = []
@@ -359,7 +365,8 @@ class OnlineMetrics:
             out["pushes"] = pushes
             rec = [p["recovery_s"] for p in pushes]
             out["push_recovery_s_max"] = None if any(r is None for r in rec) else max(rec)
-            out["push_z_peak_max"] = max((p["z_peak"] or 0.0) for p in pushes)
+            peaks = [p["z_peak"] for p in pushes]
+            out["push_z_peak_max"] = None if any(v is None for v in peaks) else max(peaks)
         if self._perturbed:  # what the actuators did, against the limits of perturbations.actuator
             out["phi_dot_applied_abs_max_rad_s"] = self._u_abs_max
             out["phi_dot_applied_slew_max_rad_s2"] = self._u_slew_max

@@ -645,6 +645,29 @@ def check_perturbations(scen: Scenario):
                 "control periods.",
                 f"use a multiple of {scen.dt:g} s, e.g. {max(1, round(k)) * scen.dt:g}.",
             )
+    for key in ("measurement_s", "actuation_s"):
+        value = getattr(p.delay, key)
+        if value >= scen.duration:
+            raise ScenarioError(
+                path,
+                f"perturbations.delay.{key}",
+                f"{value:g} s is not shorter than the run ({scen.duration:g} s, time_scale included): no "
+                "measurement or command would ever get through.",
+                "give a delay shorter than the run.",
+            )
+    bias = p.sensor_noise.bias.vector()[3:5]
+    if np.any(bias):
+        seen = scen.initial_phi() + bias
+        margin = spec.stop.singular_margin
+        if near_singular(seen[0], seen[1], margin) or abs(det_A_phi(seen)) < 1e-9:
+            raise ScenarioError(
+                path,
+                "perturbations.sensor_noise.bias.phi",
+                f"with the bias the controller reads the initial shape as ({seen[0]:.4g}, {seen[1]:.4g}) "
+                f"rad, singular or within {margin} rad of a singularity (phi_i = +-pi or phi1 = phi2), where "
+                "its law is undefined.",
+                "use a smaller joint-angle bias.",
+            )
     mm = p.model_mismatch
     if (mm.link_length is not None or mm.gamma is not None) and not hasattr(spec.controller, "believing"):
         raise ScenarioError(
@@ -679,13 +702,15 @@ def check_perturbations(scen: Scenario):
         t = np.linspace(0.0, scen.duration, max(2, min(100_000, round(scen.duration * 10.0) + 1)))
         xy = scen.reference().sample(t).g_r[:, :2]
         reach = float(np.abs(np.concatenate([xy, [np.asarray(spec.initial.g[:2], float)]])).max())
-        need = reach + 2.5 * scen.link_length
+        # the snake's own reach about P_c (2 L + track and wheel), and a tracking error of a few L
+        need = reach + 5.0 * scen.link_length
         if need > rough.extent_m:
             raise ScenarioError(
                 path,
                 "perturbations.floor.roughness.extent_m",
-                f"the reference path reaches {reach:.3g} m from the origin; with the snake's own length the "
-                f"terrain must extend to at least {need:.3g} m, and it ends at {rough.extent_m:g} m.",
+                f"the reference path reaches {reach:.3g} m from the origin; with the snake's own length and "
+                f"room for its tracking error (5 L in all) the terrain must extend to at least {need:.3g} m, "
+                f"and it ends at {rough.extent_m:g} m.",
                 f"set extent_m >= {math.ceil(need)}.",
             )
     return physical

@@ -145,8 +145,10 @@ class Scenario:
     def reference(self) -> Reference:
         """The reference on the run's time axis (times x s, velocities / s, slopes / s^2,
         beta / s^2), which traces the same path as the unscaled one, with the reference shape
-        of the link length the controller believes (:meth:`believed_geometry`)."""
-        return self.spec.reference.build(self.gamma, self.time_scale, self.believed_geometry()[0])
+        eta_r of (36) for the geometry the controller believes (:meth:`believed_geometry`): it is
+        part of the controller's design."""
+        length, gamma = self.believed_geometry()
+        return self.spec.reference.build(gamma, self.time_scale, length)
 
     def initial_phi(self) -> np.ndarray:
         """The initial shape, rad."""

@@ -123,8 +123,8 @@ class ModelMismatchSpec(Spec):
     link_length: bounded(0.0, 100.0) | None = None
     """Link length L the controller's kinematics use, m; null: the plant's (``plant.link_length``)."""
     gamma: Annotated[float, Field(gt=0.0, lt=math.pi / 2, allow_inf_nan=False)] | None = None
-    """gamma* the controller uses, rad; null: ``controller.gamma`` (which places R_c on the plant and
-    the reference).
+    """gamma* the controller's model uses (its law and its reference shape eta_r), rad; null:
+    ``controller.gamma``, which also places R_c on the plant.
     """
 
 

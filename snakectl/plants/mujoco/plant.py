@@ -193,6 +193,12 @@ class MujocoPlant:
         self.wheel_friction = mu
         limit = None if p is None else p.torque_limit_nm
         self.force_limit = float(self.spec.force_limit if limit is None else limit)
+        # what loads the joints at rest gets the joint hold while settling (reset); friction,
+        # torque limits and pushes leave the settling exactly the unperturbed one
+        floor = None if p is None else p.floor
+        self._loaded_at_rest = p is not None and bool(
+            p.payload or (floor is not None and (floor.slope_deg != 0.0 or floor.roughness is not None))
+        )
         self._pushes = [] if p is None else list(p.pushes)
         self._push_body = [
             mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, push.body) for push in self._pushes
@@ -272,7 +278,7 @@ class MujocoPlant:
         log.setLevel(logging.ERROR)
         try:
             n_settle = round(self.spec.settle_s / self.timestep)
-            if self.physical is None:
+            if not self._loaded_at_rest:
                 for _ in range(n_settle):
                     mujoco.mj_step(m, d)
             else:
@@ -316,7 +322,7 @@ class MujocoPlant:
         # physics steps an instant still owes after a chunk returned to grow the slip log
         self._meas = np.empty(STATE_SIZE)
         self._pending = np.zeros(1, dtype=np.int64)
-        if self.physical is None:
+        if not self._loaded_at_rest:
             st[K.S_R1], st[K.S_R2] = d.qpos[ix.phi_qpos[0]], d.qpos[ix.phi_qpos[1]]
         else:  # the hold goes on from the settling's reference
             st[K.S_R1], st[K.S_R2] = phi0
