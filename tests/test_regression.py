@@ -140,7 +140,8 @@ def test_sigint_midway_keeps_a_valid_recording_and_says_so(tmp_path):
     assert proc.returncode == 130, stdout + stderr  # 128 + SIGINT, as a shell reports it
     assert "Traceback" not in stderr
     s = json.loads((out / "summary.json").read_text())
-    assert s["completed"] is False and s["stop_reason"] == "interrupted" and s["stop_phase"] == "loop"
+    facts = (s["completed"], s["stop_reason"], s["stop_phase"], s["duration_s"])
+    assert facts[:3] == (False, "interrupted", "loop"), f"{facts}\n{stderr}"
     assert 0.0 < s["duration_s"] < 3600.0
     assert any("started" in ln for ln in seen), seen
     verify(out / "recording.rrd")

@@ -1,15 +1,20 @@
 """From a scenario to a run folder: contents, determinism, and a run that stops early."""
 
 import json
+import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
+from snakectl.core import signals
+from snakectl.core.stop import StopReason
 from snakectl.io.loading import load_scenario
-from snakectl.io.run import run_scenario
+from snakectl.io.run import run_scenario, simulate_scenario
 
 from conftest import RERUN, RERUN_ENV
 
@@ -166,3 +171,35 @@ def test_artifacts_failed_records_only_a_run_that_did_not_complete(tmp_path):
         and "recording.rrd" in s["files"]
         and (tmp_path / "bad" / "recording.rrd").is_file()
     )
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"control_mode": "continuous"},
+        {"control_mode": "zoh"},
+        {"control_mode": "zoh", "perturbations": {"sensor_noise": {"std": {"x": 1e-3}}}},  # Python loop
+    ],
+    ids=["continuous", "zoh_compiled", "zoh_python"],
+)
+def test_a_signal_whose_exception_was_swallowed_still_stops_the_loop(overrides):
+    """A stop signal whose handler ran inside a C library's call into Python can have its
+    exception cleared there: the handler noted it, nothing was raised. The loops look at what
+    was noted between chunks and stop as interrupted instead of running to the end."""
+    scen = load_scenario(
+        PAPER, {"duration": 20.0, "control_rate_hz": 1000.0, "outputs.figures": False, **overrides}
+    )
+    previous = signals.install()
+    try:
+
+        def progress(k, n):
+            if k > n // 4 and not signals.received()[len(before) :]:
+                with signals.deferred():  # noted, not raised: as if swallowed
+                    os.kill(os.getpid(), signal.SIGINT)
+
+        before = signals.received()
+        result = simulate_scenario(scen, progress=progress)[0]
+    finally:
+        signals.restore(previous)
+    assert not result.completed and result.stop_reason == StopReason.INTERRUPTED, result.stop_message
+    assert 0.25 * 20.0 < result.t[-1] < 20.0

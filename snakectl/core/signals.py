@@ -83,6 +83,15 @@ def deferred() -> Iterator[None]:
         _deferring -= 1
 
 
+def raise_if_received(since: int) -> None:
+    """Raise :class:`Signalled` if a stop signal arrived after the first ``since`` of
+    :func:`received`. A loop calls it between its compiled chunks: a signal whose exception was
+    swallowed on the way (a handler that runs inside a C library's call into Python, which
+    clears the error) would otherwise only be noted, and the run would go on to its end."""
+    if len(_received) > since:
+        raise Signalled(_received[since])
+
+
 @contextmanager
 def atomic() -> Iterator[None]:
     """Within the block, a stop signal waits; once the block is done it is raised
@@ -103,6 +112,7 @@ __all__ = [
     "exit_status",
     "install",
     "name",
+    "raise_if_received",
     "received",
     "restore",
 ]

@@ -161,6 +161,7 @@ def run_continuous(
     why = None
     k0 = 0
     wall = 0.0
+    heard = len(stop_signals.received())
     try:
         while k0 < n_steps and why is None:
             k1 = min(n_steps, k0 + CHUNK)
@@ -209,6 +210,7 @@ def run_continuous(
                     k = k_new
                     if progress is not None:
                         progress(k0 + k, n_steps)
+                    stop_signals.raise_if_received(heard)
                     if code != _OK or k < kc:
                         break
             except KeyboardInterrupt:

@@ -178,6 +178,7 @@ def _run_python(
     g, phi, phi_dot = seen[M_G : M_G + 3], seen[M_PHI : M_PHI + 2], seen[M_PHI_DOT : M_PHI_DOT + 2]
     true_phi = meas[M_PHI : M_PHI + 2]
     u = np.empty(2)
+    heard = len(signals.received())
     if pert is not None:
         measured, applied, z_true = pert["measured"], pert["applied"], pert.get("z_true")
     t, g_r, v_r, eta_r, eta_r_dot = ref.t, ref.g_r, ref.v_r, ref.eta_r, ref.eta_r_dot
@@ -224,8 +225,10 @@ def _run_python(
                 applied[k] = u
             if k < hold_until:
                 plant.step(u, dt)
-            if progress is not None and (k0 + k) % every == 0:
-                progress(k0 + k, n)
+            if (k0 + k) % every == 0:
+                if progress is not None:
+                    progress(k0 + k, n)
+                signals.raise_if_received(heard)
         else:
             return m, None
     except PlantError as exc:
@@ -240,6 +243,7 @@ def _run_compiled(plant, kernel, ref, dt, stop, state, ctrl, tns, final, k0, n, 
     m = ref.t.size
     k = 0
     why = None
+    heard = len(signals.received())
     try:
         while k < m:
             c0 = time.perf_counter_ns()
@@ -250,6 +254,7 @@ def _run_compiled(plant, kernel, ref, dt, stop, state, ctrl, tns, final, k0, n, 
                 break
             if progress is not None:
                 progress(k0 + k, n)
+            signals.raise_if_received(heard)
     except KeyboardInterrupt:
         return k, interrupted_stop(float(plant.time))
     if why is not None and why.reason in _ON_SAMPLE and k < m:
