@@ -593,7 +593,7 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
         raise ScenarioError(path, "control_rate_hz", problem + ".", fix)
     phi = scen.initial_phi()
     margin = spec.stop.singular_margin
-    if near_singular(phi[0], phi[1], margin) or abs(det_A_phi(phi)) < 1e-9:
+    if _singular_shape(phi, margin):
         raise ScenarioError(
             path,
             "initial.phi",
@@ -616,6 +616,11 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
         # the plant places its own keys under plant; a perturbation's key is the scenario's own
         where = key if key and key.split(".")[0] == "perturbations" else "plant" + (f".{key}" if key else "")
         raise ScenarioError(path, where, problem + ".", fix)
+
+
+def _singular_shape(phi, margin):
+    """Whether the shape phi (rad) lies within margin (rad) of a singularity of A_phi, or on one."""
+    return near_singular(phi[0], phi[1], margin) or abs(det_A_phi(phi)) < 1e-9
 
 
 def check_perturbations(scen: Scenario):
@@ -659,7 +664,7 @@ def check_perturbations(scen: Scenario):
     if np.any(bias):
         seen = scen.initial_phi() + bias
         margin = spec.stop.singular_margin
-        if near_singular(seen[0], seen[1], margin) or abs(det_A_phi(seen)) < 1e-9:
+        if _singular_shape(seen, margin):
             raise ScenarioError(
                 path,
                 "perturbations.sensor_noise.bias.phi",
