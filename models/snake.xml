@@ -10,7 +10,8 @@
     `head` (origin J1, hinge phi1 about +z) extends forward to its axle at (+L, 0, 0);
     `tail` (origin J2, hinge phi2 about -z) extends backward to its axle at (-L, 0, 0):
     head yaw = mid yaw + phi1, tail yaw = mid yaw - phi2 (snakectl/kinematics.py).
-    Only the six wheel spheres collide (with the floor of scene.xml).
+    Only the six wheel spheres collide (with the floor of scene.xml). Each wheel carries a
+    visual spoke (no mass, no contact) so that its spin shows in drawings and videos.
   -->
   <compiler angle="radian" autolimits="true"/>
 
@@ -64,6 +65,8 @@
         <geom name="wheel_mid_left_collision" class="wheel_collision"/>
         <geom name="wheel_mid_left_visual" class="visual" type="cylinder" size="0.1 0.02"
               zaxis="0 1 0" material="tyre"/>
+        <geom name="wheel_mid_left_spoke" class="visual" type="box" size="0.085 0.022 0.012"
+              material="joint_cap"/>
       </body>
       <body name="wheel_mid_right" pos="0 -0.15 0">
         <inertial pos="0 0 0" mass="0.25" diaginertia="0.00065833333 0.00125 0.00065833333"/>
@@ -71,6 +74,8 @@
         <geom name="wheel_mid_right_collision" class="wheel_collision"/>
         <geom name="wheel_mid_right_visual" class="visual" type="cylinder" size="0.1 0.02"
               zaxis="0 1 0" material="tyre"/>
+        <geom name="wheel_mid_right_spoke" class="visual" type="box" size="0.085 0.022 0.012"
+              material="joint_cap"/>
       </body>
 
       <body name="head" pos="1 0 0">
@@ -91,6 +96,8 @@
           <geom name="wheel_head_left_collision" class="wheel_collision"/>
           <geom name="wheel_head_left_visual" class="visual" type="cylinder" size="0.1 0.02"
                 zaxis="0 1 0" material="tyre"/>
+          <geom name="wheel_head_left_spoke" class="visual" type="box" size="0.085 0.022 0.012"
+                material="joint_cap"/>
         </body>
         <body name="wheel_head_right" pos="1 -0.15 0">
           <inertial pos="0 0 0" mass="0.25" diaginertia="0.00065833333 0.00125 0.00065833333"/>
@@ -98,6 +105,8 @@
           <geom name="wheel_head_right_collision" class="wheel_collision"/>
           <geom name="wheel_head_right_visual" class="visual" type="cylinder" size="0.1 0.02"
                 zaxis="0 1 0" material="tyre"/>
+          <geom name="wheel_head_right_spoke" class="visual" type="box" size="0.085 0.022 0.012"
+                material="joint_cap"/>
         </body>
       </body>
 
@@ -117,6 +126,8 @@
           <geom name="wheel_tail_left_collision" class="wheel_collision"/>
           <geom name="wheel_tail_left_visual" class="visual" type="cylinder" size="0.1 0.02"
                 zaxis="0 1 0" material="tyre"/>
+          <geom name="wheel_tail_left_spoke" class="visual" type="box" size="0.085 0.022 0.012"
+                material="joint_cap"/>
         </body>
         <body name="wheel_tail_right" pos="-1 -0.15 0">
           <inertial pos="0 0 0" mass="0.25" diaginertia="0.00065833333 0.00125 0.00065833333"/>
@@ -124,6 +135,8 @@
           <geom name="wheel_tail_right_collision" class="wheel_collision"/>
           <geom name="wheel_tail_right_visual" class="visual" type="cylinder" size="0.1 0.02"
                 zaxis="0 1 0" material="tyre"/>
+          <geom name="wheel_tail_right_spoke" class="visual" type="box" size="0.085 0.022 0.012"
+                material="joint_cap"/>
         </body>
       </body>
     </body>

@@ -4,7 +4,10 @@
 scenarios headless (a progress bar on a terminal); ``snakectl check ...`` runs them and holds
 each to its ``expect:`` bounds; ``snakectl validate SCENARIO...`` checks the files against the
 schema; ``snakectl tf-check SCENARIO...`` prints the transversality certificate over the
-reference shapes a scenario visits; ``snakectl --version`` prints the package's version.
+reference shapes a scenario visits; ``snakectl view SCENARIO [--speed S]`` runs a MuJoCo
+scenario live in MuJoCo's viewer (a display needed; without one, exit 2 with where to look
+instead); ``snakectl compare RUN_DIR... [--out DIR]`` overlays run folders in figures and one
+recording file; ``snakectl --version`` prints the package's version.
 ``--plugin MODULE`` (any command, repeatable) imports a module or a ``.py`` file first, so that
 the components it registers can be named in scenarios (``docs/extending.md``).
 
@@ -293,6 +296,50 @@ def _cmd_validate(args) -> int:
             f"controller, {scen.duration:g} s, {len(scen.spec.expect)} expectations)"
         )
     return status
+
+
+def _cmd_view(args) -> int:
+    from snakectl.io.live import display_problem, view_scenario
+    from snakectl.io.loading import load_scenario
+
+    scen = load_scenario(args.scenario, _overrides(args))
+    if scen.spec.plant.type != "mujoco":
+        raise ScenarioError(
+            str(scen.path),
+            "plant",
+            "snakectl view shows the MuJoCo scene, and this scenario runs on the "
+            f"{scen.spec.plant.type} plant.",
+            "add --plant mujoco, or run it with `snakectl run` and open its recording.",
+        )
+    problem = display_problem()
+    if problem is not None:
+        name = scen.spec.name
+        print(
+            f"snakectl view: {problem}, so the live viewer cannot open a window. Run the scenario "
+            f"headless and look at its recording instead: `snakectl run {args.scenario}` writes "
+            f"runs/{name}/recording.rrd; open it with `rerun runs/{name}/recording.rrd` on a machine "
+            f"with a display, or serve it to a browser with `rerun --serve-web --bind 127.0.0.1 "
+            f"runs/{name}/recording.rrd` (then open http://127.0.0.1:9090).",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
+    how = view_scenario(scen, speed=args.speed)
+    print(f"{scen.spec.name}: {how}")
+    return EXIT_OK if how in ("completed", "closed") else EXIT_RUN_STOPPED
+
+
+def _cmd_compare(args) -> int:
+    from snakectl.io.compare import compare_runs
+
+    if len(args.runs) < 2:
+        raise ScenarioError(
+            "snakectl compare", "RUN_DIR", "a comparison needs two run folders or more.", "give two or more."
+        )
+    out = Path(args.out or "runs/compare")
+    written = compare_runs(args.runs, out)
+    for name in written:
+        print(out / name)
+    return EXIT_OK
 
 
 class _SweepProgress:
@@ -745,6 +792,18 @@ def build_parser() -> argparse.ArgumentParser:
         "--progress", choices=("bar", "lines", "none"), help="progress on stderr (default: bar on a terminal)"
     )
     w.set_defaults(func=_cmd_sweep)
+    vw = sub.add_parser("view", help="run a MuJoCo scenario live in MuJoCo's viewer (needs a display)")
+    vw.add_argument("scenario", help="scenario YAML file")
+    vw.add_argument(
+        "--speed", type=float, default=1.0, help="simulated seconds per wall second (default 1: real time)"
+    )
+    vw.add_argument("--plant", metavar="TYPE", help="run on this plant (view needs mujoco)")
+    _add_common(vw)
+    vw.set_defaults(func=_cmd_view)
+    cm = sub.add_parser("compare", help="overlay run folders in figures and one recording file")
+    cm.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run folders written by snakectl run")
+    cm.add_argument("--out", help="folder for the comparison (default runs/compare)")
+    cm.set_defaults(func=_cmd_compare)
     return p
 
 

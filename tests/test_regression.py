@@ -99,6 +99,8 @@ def _logged(rrd: Path, entity: str):
         if chunk.entity_path != entity:
             continue
         rb = chunk.to_record_batch()
+        if "sim_time" not in rb.schema.names:  # the static series name and colour
+            continue
         tcol = next(n for n in rb.schema.names if "sim_time" in n)
         scol = next(n for n in rb.schema.names if n.endswith("scalars") or "Scalars" in n)
         t.append(rb.column(tcol).to_numpy())

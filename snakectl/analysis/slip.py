@@ -135,7 +135,10 @@ def slip_series(log, layout, wheel_radius, mu):
         ``lateral`` and ``rolling`` (n, 6) m/s, ``normal`` (n, 6) N, ``friction_use`` (n, 6)
         (0 = no tangential force, 1 = at the cone, NaN without contact),
         ``found`` (n, 6) bool, ``axle_lateral`` (n, 3) m/s, ``speed`` (n,) m/s (P_c),
-        ``v_measured`` (n, 2) (v_l m/s, v_theta rad/s).
+        ``v_measured`` (n, 2) (v_l m/s, v_theta rad/s), and per wheel as world vectors
+        ``velocity`` (n, 6, 3) m/s, the horizontal slip velocity ``lateral a + rolling (a x e_z)``
+        of the contact point, and ``force`` (n, 6, 3) N, the force of the floor on the wheel
+        (zero without contact).
     """
     col = layout.columns
     n = log.shape[0]
@@ -144,6 +147,8 @@ def slip_series(log, layout, wheel_radius, mu):
     normal = np.empty((n, 6))
     use = np.empty((n, 6))
     found = np.empty((n, 6), dtype=bool)
+    velocity = np.empty((n, 6, 3))
+    force = np.empty((n, 6, 3))
     mu = _per_wheel(mu)
     ez = np.array([0.0, 0.0, 1.0])
     for j, w in enumerate(WHEEL_ORDER):
@@ -154,9 +159,11 @@ def slip_series(log, layout, wheel_radius, mu):
         fwd = np.cross(a, ez)
         lat[:, j] = np.sum(vp * a, axis=1)
         roll[:, j] = np.sum(vp * fwd, axis=1)
+        velocity[:, j] = lat[:, j, None] * a + roll[:, j, None] * fwd
         # contact sensor, reduce="netforce": (found, force of the wheel on the floor in world axes)
         c = log[:, col[f"contact_{w}"]]
         found[:, j] = c[:, 0] > 0.5
+        force[:, j] = np.where(found[:, j, None], -c[:, 1:4], 0.0)
         fn = np.maximum(-c[:, 3], 0.0)
         ft = np.hypot(c[:, 1], c[:, 2])
         normal[:, j] = np.where(found[:, j], fn, 0.0)
@@ -179,6 +186,8 @@ def slip_series(log, layout, wheel_radius, mu):
         "axle_lateral": axle,
         "speed": np.linalg.norm(v_mid[:, :2], axis=1),
         "v_measured": np.stack([v_l, v_th], axis=1),
+        "velocity": velocity,
+        "force": force,
     }
 
 
@@ -346,8 +355,13 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
     -------
     summary : dict
     series : dict of str to ndarray
-        ``slip_t``, ``slip_lateral``, ``slip_rolling``, ``slip_normal``, ``slip_friction_use``
-        (per wheel), ``slip_axle_lateral`` (per axle), ``slip_speed``.
+        On the slip log's rows thinned to about ``record_rate_hz``: ``slip_t`` (s),
+        ``slip_lateral``, ``slip_rolling``, ``slip_normal``, ``slip_friction_use`` (per wheel),
+        ``slip_axle_lateral`` (per axle), ``slip_speed``; for drawing the physics,
+        ``slip_qpos`` (MuJoCo's whole qpos), ``slip_velocity`` and ``slip_force`` (per wheel,
+        world vectors, see :func:`slip_series`), and ``slip_replay_g`` with ``slip_phi``: the
+        pose the kinematic model (9) reaches when driven by the measured phi_dot
+        (:func:`replay`), and the measured shape beside it.
     """
     log = plant.slip_log()
     spec = plant.spec
@@ -371,9 +385,12 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
         "rate_tracking_error_rms_rad_s": command_stats["rate_tracking_error_rms_rad_s"],
     }
     series = slip_series(log, plant.layout, spec.wheel_radius, mu)
-    t = log[:, plant.layout.columns["t"]][:, 0]
+    col = plant.layout.columns
+    t = log[:, col["t"]][:, 0]
     stride = max(1, round(t.size / max(1.0, duration_s * record_rate_hz)))
     sel = slice(0, None, stride)
+    g, phi = log[:, col["g"]], log[:, col["phi"]]
+    g_replay, _ = replay(t, g[0], phi, log[:, col["phi_dot"]], plant.gamma, spec.link_length)
     ts = {
         "slip_t": t[sel],
         "slip_lateral": series["lateral"][sel],
@@ -382,6 +399,11 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
         "slip_friction_use": series["friction_use"][sel],
         "slip_axle_lateral": series["axle_lateral"][sel],
         "slip_speed": series["speed"][sel],
+        "slip_qpos": log[sel, col["qpos"]],
+        "slip_velocity": series["velocity"][sel],
+        "slip_force": series["force"][sel],
+        "slip_replay_g": g_replay[sel],
+        "slip_phi": phi[sel],
     }
     return summary, ts
 

@@ -37,8 +37,16 @@ _MEMORY_FACTOR = 1.5
 _RRD_BYTES = 650
 _RRD_FIXED = 150_000
 _FIGURES = 250_000
-#: A slip-log row: the head (t, g, phi, phi_dot, ctrl, force) and about a hundred sensor values.
-_SLIP_ROW_BYTES = 8 * 120
+#: A slip-log row: the head (t, g, phi, phi_dot, ctrl, force), 108 sensor values and qpos (15).
+_SLIP_ROW_BYTES = 8 * 135
+#: Disk per drawn physics sample (the slip log thinned to the record rate): 84 floats in
+#: timeseries.npz (slip, qpos, per-wheel force and slip vectors, replay) and about 1.5 kB in
+#: recording.rrd (nine joint transforms, contact arrows, the replay's backbone), measured on
+#: paper_section5_mujoco_slow.
+_PHYSICS_SAMPLE_BYTES = 8 * 84 + 1500
+#: Disk per video frame of 640 x 480, bytes, twice (video.mp4 and its copy in the recording):
+#: measured 5.4 kB on the paper scenario, with a margin.
+_VIDEO_FRAME_BYTES = 2 * 8000
 #: Share of what is available a run may plan to use.
 _SHARE = 0.8
 #: Environment variable capping the memory budget, MB.
@@ -84,6 +92,13 @@ def estimate(scen: Scenario, outputs_width: int) -> Budget:
     memory = int(_MEMORY_FACTOR * recorded * row + 2 * slip * _SLIP_ROW_BYTES)
     figures = _FIGURES if scen.spec.outputs.figures else 0
     disk = int(recorded * (row + _RRD_BYTES) + _RRD_FIXED + figures + slip * 100)
+    if slip:
+        drawn = min(slip, math.ceil(scen.duration * scen.spec.outputs.record_rate_hz) + 1)
+        disk += drawn * _PHYSICS_SAMPLE_BYTES
+    video = scen.spec.outputs.video
+    if video.enabled:
+        frames = math.ceil(scen.duration * video.fps / video.playback_speed)
+        disk += int(frames * _VIDEO_FRAME_BYTES * video.width * video.height / (640 * 480))
     return Budget(recorded, slip, memory, disk)
 
 

@@ -591,6 +591,14 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             else "choose another control_rate_hz."
         )
         raise ScenarioError(path, "control_rate_hz", problem + ".", fix)
+    if spec.outputs.video.enabled and spec.plant.type != "mujoco":
+        raise ScenarioError(
+            path,
+            "outputs.video.enabled",
+            f"the video renders the MuJoCo scene, and this scenario runs on the {spec.plant.type} plant.",
+            "set plant.type: mujoco (or --plant mujoco), or leave the video off: the recording draws "
+            "every run.",
+        )
     phi = scen.initial_phi()
     margin = spec.stop.singular_margin
     if _singular_shape(phi, margin):

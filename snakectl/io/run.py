@@ -44,6 +44,7 @@ from snakectl.io.budget import check_budget, record_stride
 from snakectl.io.errors import RunWriteError, ScenarioError
 from snakectl.io.recording import write_empty_recording, write_recording
 from snakectl.io.scenario import RESERVED_COLUMNS, Scenario
+from snakectl.io.video import VideoError, render_video
 from snakectl.lie.sources import source_hash
 from snakectl.plants.base import PlantError
 from snakectl.sim.result import RunResult
@@ -98,6 +99,7 @@ def simulate_scenario(
     on_phase=None,
     record_stride: int = 1,
     on_chunk=None,
+    wrap_plant=None,
 ):
     """Run a scenario's closed loop.
 
@@ -114,6 +116,9 @@ def simulate_scenario(
         Keep every ``record_stride``-th control sample and the last (default: all of them).
     on_chunk : callable, optional
         ``on_chunk(k0, chunk)`` with every chunk at the control rate (:mod:`snakectl.sim.record`).
+    wrap_plant : callable, optional
+        ``wrap_plant(plant)`` returns the plant the loop drives, once it is settled (e.g. one that
+        shows each step in a live viewer, :mod:`snakectl.io.live`).
 
     Returns
     -------
@@ -130,6 +135,8 @@ def simulate_scenario(
     if on_phase is not None:
         on_phase("settle")
     plant = build_plant(scen)
+    if wrap_plant is not None:
+        plant = wrap_plant(plant)
     if on_phase is not None:
         on_phase("loop")
     controller = scen.build_controller()
@@ -251,7 +258,7 @@ def _nanmin(a):
 #: ``outputs.figures``), ``recording``. ``summary.json`` is written last, with signals deferred.
 PHASES = ("compile", "settle", "loop", "metrics", "figures", "recording")
 #: The files snakectl writes into a run folder; a new run there removes them first.
-RUN_FILES = ("summary.json", "timeseries.npz", "recording.rrd", *figures.FIGURE_FILES)
+RUN_FILES = ("summary.json", "timeseries.npz", "recording.rrd", "video.mp4", *figures.FIGURE_FILES)
 _TMP = ".tmp"
 
 
@@ -697,7 +704,8 @@ def run_scenario(
         summary["files"] = list(written)
         if keep:
             phase("recording")
-            _write_recording(out, summary, scen, ts, plant, written)
+            video = _write_video(out, summary, scen, plant, written)
+            _write_recording(out, summary, scen, ts, plant, written, video)
         _write_summary(out, summary)
     except KeyboardInterrupt:
         return _stopped_while_writing(
@@ -760,10 +768,46 @@ def _recording_failed(path: Path, exc: RuntimeError) -> OSError:
     return OSError(errno.EIO, f"the Rerun file writer failed: {exc}", str(path))
 
 
-def _write_recording(out: Path, summary: dict, scen: Scenario, ts: dict, plant, written: list[str]) -> None:
+def _write_video(out: Path, summary: dict, scen: Scenario, plant, written: list[str]):
+    """``video.mp4`` of a MuJoCo run with ``outputs.video.enabled``, from the slip log's qpos at
+    every logged row; its facts (or why it failed) in ``summary["video"]``. A failed render is
+    said there and on stderr, and the run's other files stand."""
+    spec = scen.spec.outputs.video
+    if not spec.enabled or not hasattr(plant, "drawing"):
+        return None
+    log = plant.slip_log()
+    col = plant.layout.columns
+    try:
+        video = render_video(
+            plant.drawing(), log[:, col["t"]][:, 0], log[:, col["qpos"]], out / "video.mp4", spec
+        )
+    except VideoError as exc:
+        summary["video"] = {"error": str(exc)}
+        print(f"snakectl: the video was not rendered: {exc}", file=sys.stderr)
+        return None
+    summary["video"] = {
+        "file": "video.mp4",
+        "frames": video.frames,
+        "fps": video.fps,
+        "playback_speed": spec.playback_speed,
+        "width": spec.width,
+        "height": spec.height,
+        "render_wall_s": video.wall_s,
+    }
+    written.append("video.mp4")
+    summary["files"] = list(written)
+    return video
+
+
+def _write_recording(
+    out: Path, summary: dict, scen: Scenario, ts: dict, plant, written: list[str], video=None
+) -> None:
     """``recording.rrd``; listed among the files (and in the summary) once complete."""
     try:
-        write_recording(out / "recording.rrd", summary, scen.text, ts, scen.gamma, plant.geometry)
+        drawing = plant.drawing() if hasattr(plant, "drawing") else None
+        write_recording(
+            out / "recording.rrd", summary, scen.text, ts, scen.gamma, plant.geometry, drawing, video
+        )
     except RuntimeError as exc:
         raise _recording_failed(out / "recording.rrd", exc) from None
     written.append("recording.rrd")

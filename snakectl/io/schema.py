@@ -53,6 +53,36 @@ class InitialSpec(Spec):
         raise ValueError("must be 'nominal' or a list of two joint angles in rad, e.g. [2.09, -2.09]")
 
 
+class VideoCameraSpec(Spec):
+    """The video's camera: it looks at the mid segment's axle (P_c) and follows it."""
+
+    distance_m: bounded(0.1, 1e3) = 6.0
+    """Distance from P_c, m."""
+    azimuth_deg: bounded(-360.0, 360.0) = 120.0
+    """Azimuth of the camera about the vertical, degrees (MuJoCo's convention)."""
+    elevation_deg: bounded(-89.0, 89.0) = -30.0
+    """Elevation, degrees (negative: looking down)."""
+
+
+class VideoSpec(Spec):
+    """An MP4 of a MuJoCo run, rendered offscreen (EGL) from the bodies' logged poses."""
+
+    enabled: bool = False
+    """Render ``video.mp4`` into the run folder and show it in the recording (MuJoCo plant only)."""
+    width: Annotated[int, Field(ge=16, le=3840, multiple_of=16)] = 640
+    """Frame width, px (a multiple of 16, as H.264 encoders want)."""
+    height: Annotated[int, Field(ge=16, le=2160, multiple_of=16)] = 480
+    """Frame height, px (a multiple of 16)."""
+    fps: bounded(1.0, 240.0) = 30.0
+    """Frames per second of video time."""
+    playback_speed: bounded(1e-3, 1e3) = 1.0
+    """Simulated seconds per second of video (2: twice as fast as the simulation); the video holds
+    duration x fps / playback_speed frames.
+    """
+    camera: VideoCameraSpec = VideoCameraSpec()
+    """The camera that follows the snake."""
+
+
 class OutputSpec(Spec):
     """What a run writes besides ``summary.json``."""
 
@@ -63,6 +93,8 @@ class OutputSpec(Spec):
     """
     figures: bool = True
     """Write the PNG figures."""
+    video: VideoSpec = VideoSpec()
+    """An MP4 of the run (MuJoCo plant only), also shown in the recording."""
 
 
 class ExpectSpec(Spec):

@@ -101,7 +101,7 @@ def observe(qpos, qvel, iv, st, gamma, out):
 
 @numba.njit(cache=True, nogil=True)
 def log_row(row, h, qpos, qvel, ctrl, act_force, sensordata, iv, st, gamma):
-    """Write one slip-log row (layout LOG_HEAD, then the sensor vector)."""
+    """Write one slip-log row (layout LOG_HEAD, the sensor vector, then qpos)."""
     row[L_T] = st[S_STEPS] * h
     observe(qpos, qvel, iv, st, gamma, row[L_G : L_G + STATE_SIZE])  # g, phi, phi_dot: a measurement
     row[L_CTRL] = ctrl[iv[I_A1]]
@@ -111,6 +111,9 @@ def log_row(row, h, qpos, qvel, ctrl, act_force, sensordata, iv, st, gamma):
     s0 = iv[I_SOFF]
     for i in range(sensordata.shape[0]):
         row[s0 + i] = sensordata[i]
+    q0 = s0 + sensordata.shape[0]
+    for i in range(qpos.shape[0]):
+        row[q0 + i] = qpos[i]
 
 
 @_nj

@@ -170,6 +170,8 @@ def build_mjcf(cfg: MujocoPlantSpec | None = None, gamma: float = GAMMA) -> mjcf
         body.inertial.mass = cfg.wheel_mass
         body.inertial.diaginertia = _disk_inertia(cfg.wheel_mass, r)
         _find(root, "geom", f"wheel_{wheel}_visual").size = [r, 0.5 * WHEEL_WIDTH]
+        # the spoke sticks out of both faces of the tyre a little, so that the spin shows
+        _find(root, "geom", f"wheel_{wheel}_spoke").size = [0.85 * r, 0.5 * WHEEL_WIDTH + 0.002, 0.12 * r]
 
     # Joint-rate servos.
     for name in ("phi1", "phi2"):
@@ -214,10 +216,29 @@ def build_model(cfg: MujocoPlantSpec | None = None, edit=None, gamma: float = GA
     mujoco.MjModel
         With the names of the XML files (``phi1``, ``r_c``, ``wheel_mid_left``, ...).
     """
+    return build_scene(cfg, edit, gamma)[0]
+
+
+def build_scene(cfg: MujocoPlantSpec | None = None, edit=None, gamma: float = GAMMA):
+    """Compile the scene for a configuration, and keep the MJCF text it was compiled from.
+
+    Parameters
+    ----------
+    cfg, edit, gamma
+        As for :func:`build_model`.
+
+    Returns
+    -------
+    model : mujoco.MjModel
+    xml : str
+        The edited scene as one MJCF document (the recording draws the bodies from it). A rough
+        floor's heights are not in it: :func:`load_terrain` writes them into the compiled model.
+    """
     root = build_mjcf(cfg, gamma)
     if edit is not None:
         edit(root)
-    return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+    xml = root.to_xml_string()
+    return mujoco.MjModel.from_xml_string(xml, root.get_assets()), xml
 
 
 @dataclass(frozen=True, eq=False)
@@ -726,6 +747,7 @@ __all__ = [
     "Terrain",
     "build_mjcf",
     "build_model",
+    "build_scene",
     "floor_height",
     "load_terrain",
     "perturb_mjcf",

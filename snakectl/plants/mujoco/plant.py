@@ -39,7 +39,7 @@ from snakectl.plants.mujoco.model import (
     GAMMA,
     SEGMENTS,
     WHEELS,
-    build_model,
+    build_scene,
     load_terrain,
     perturb_mjcf,
     settle_pose,
@@ -109,6 +109,34 @@ class PushSchedule:
 
 
 @dataclass(frozen=True)
+class SceneDrawing:
+    """What a drawing of the run's MuJoCo scene needs besides the logged qpos.
+
+    Attributes
+    ----------
+    xml : str
+        The compiled scene as MJCF (perturbations included, a rough floor's heights excepted).
+    joints : dict of str to (int, int)
+        Per joint name, its first qpos address and its number of qpos values.
+    terrain : Terrain or None
+        A rough floor's heights.
+    wheel_radius : float
+        m.
+    gamma : float
+        gamma*, rad.
+    link_length : float
+        L, m.
+    """
+
+    xml: str
+    joints: dict
+    terrain: object
+    wheel_radius: float
+    gamma: float
+    link_length: float
+
+
+@dataclass(frozen=True)
 class SensorLayout:
     """Where each quantity sits in a slip-log row (column slices).
 
@@ -122,7 +150,8 @@ class SensorLayout:
         wheel ``contact_<w>`` (found, then the net force of the wheel on the floor in world
         axes, N: the load is minus its z component), ``linvel_<w>``,
         ``angvel_<w>``, ``axis_<w>`` (3 each), per segment ``linvel_axle_<s>``,
-        ``lateral_<s>``, ``up_<s>`` (3 each), and ``angvel_mid`` (3).
+        ``lateral_<s>``, ``up_<s>`` (3 each), ``angvel_mid`` (3), and last ``qpos`` (``model.nq``,
+        after the step, as ``g``).
     width : int
     """
 
@@ -185,7 +214,7 @@ class MujocoPlant:
                 perturb_mjcf(root, self.spec, p, drawn, self.terrain)
                 _add_slip_sensors(root)
 
-        self.model = build_model(self.spec, edit=edit, gamma=gamma)
+        self.model, self.mjcf_xml = build_scene(self.spec, edit=edit, gamma=gamma)
         if self.terrain is not None:
             load_terrain(self.model, self.terrain)
         mu = np.full(len(WHEELS), float(self.spec.friction)) if drawn is None else drawn
@@ -262,8 +291,10 @@ class MujocoPlant:
         for name, sl in self._sensor.items():
             key = name.removeprefix("slip_").replace("contact_wheel_", "contact_").replace("_wheel_", "_")
             cols[key] = slice(i + sl.start, i + sl.stop)
-        width = i + self.model.nsensordata
-        return SensorLayout(columns=cols, width=width)
+        # then the whole qpos (the pose of every body, for drawing and replays)
+        i += self.model.nsensordata
+        cols["qpos"] = slice(i, i + self.model.nq)
+        return SensorLayout(columns=cols, width=i + self.model.nq)
 
     # -- the plant interface --------------------------------------------------------------------
     def reset(self, g0, phi0) -> None:
@@ -662,6 +693,23 @@ class MujocoPlant:
         """Share of the physics steps since t = 0 at which each wheel was lifted off (order WHEELS)."""
         return self._lifted / max(1, self._steps)
 
+    def drawing(self) -> SceneDrawing:
+        """The scene's MJCF text, joint layout and terrain, for drawing the logged qpos."""
+        m = self.model
+        joints = {}
+        for j in range(m.njnt):
+            adr = int(m.jnt_qposadr[j])
+            end = int(m.jnt_qposadr[j + 1]) if j + 1 < m.njnt else m.nq
+            joints[mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)] = (adr, end - adr)
+        return SceneDrawing(
+            self.mjcf_xml,
+            joints,
+            self.terrain,
+            float(self.spec.wheel_radius),
+            self.gamma,
+            float(self.spec.link_length),
+        )
+
     def slip_log(self) -> np.ndarray:
         """The slip log so far, shape (rows, layout.width) (layout: :attr:`layout`)."""
         rows = int(self._st[K.S_ROW])
@@ -669,4 +717,4 @@ class MujocoPlant:
         return full[:rows]
 
 
-__all__ = ["MujocoPlant", "SensorLayout"]
+__all__ = ["MujocoPlant", "SceneDrawing", "SensorLayout"]
