@@ -42,7 +42,7 @@
     <material name="head_body" rgba="0.85 0.35 0.20 1"/>
     <material name="tail_body" rgba="0.35 0.65 0.35 1"/>
     <material name="axle" rgba="0.25 0.25 0.25 1"/>
-    <material name="tyre" rgba="0.10 0.10 0.10 1"/>
+    <material name="tyre" rgba="0.35 0.35 0.35 1"/>
     <material name="joint_cap" rgba="0.80 0.80 0.80 1"/>
   </asset>
 

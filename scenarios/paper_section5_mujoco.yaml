@@ -38,5 +38,5 @@ outputs:
 # assumption in MuJoCo; the run must say so (it stops, and it reports the slip).
 expect:
   - {metric: completed, equals: false, note: "stops at about 7 s: skidding, then a near-singular shape"}
-  - {metric: slip.worst_wheel_lateral_rms_pct, min: 10.0, note: "measured 336 %"}
+  - {metric: slip.worst_wheel_lateral_rms_pct, min: 10.0, note: "measured 365 %"}
   - {metric: slip.liftoff_fraction_max, min: 0.01, note: "measured 0.26"}

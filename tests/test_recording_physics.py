@@ -204,7 +204,21 @@ def test_compare_overlays_runs_and_keeps_each_recording(tmp_path, liftoff_run):
         text=True,
         env=RERUN_ENV,
     )
-    assert bad.returncode == 2 and "summary.json" in bad.stderr and "Traceback" not in bad.stderr
+    assert bad.returncode == 2 and "no such folder" in bad.stderr and "Traceback" not in bad.stderr
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "a_file").write_text("x")
+    for args, said in (
+        ([str(kin), str(tmp_path / "empty")], "summary.json"),
+        ([str(kin), str(liftoff_run), "--out", str(tmp_path / "a_file")], "not a folder"),
+        ([str(kin), str(liftoff_run), "--out", str(kin)], "run folder"),
+    ):
+        proc = subprocess.run(
+            [sys.executable, "-m", "snakectl.cli", "compare", *args],
+            capture_output=True,
+            text=True,
+            env=RERUN_ENV,
+        )
+        assert proc.returncode == 2 and said in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
     twice = subprocess.run(
         [sys.executable, "-m", "snakectl.cli", "compare", str(kin), str(kin), "--out", str(tmp_path / "c2")],
         capture_output=True,
@@ -230,6 +244,20 @@ def test_view_without_a_display_exits_2_and_points_to_the_recording():
     assert proc.returncode == 2, proc.stderr
     assert "no display" in proc.stderr and "recording.rrd" in proc.stderr and "--serve-web" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_view_with_an_unreachable_display_exits_2_too():
+    """A DISPLAY that names no X server: MuJoCo's viewer would end the process itself."""
+    env = {**_no_display_env(), "DISPLAY": f":{_free_display()}"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "snakectl.cli", "view", str(MUJOCO)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "no usable display" in proc.stderr and "recording.rrd" in proc.stderr
 
 
 def _free_display() -> int:

@@ -61,6 +61,7 @@ class Budget:
     slip_rows: int
     memory_bytes: int
     disk_bytes: int
+    video_bytes: int = 0
 
 
 def record_stride(dt: float, rate_hz: float) -> int:
@@ -96,10 +97,11 @@ def estimate(scen: Scenario, outputs_width: int) -> Budget:
         drawn = min(slip, math.ceil(scen.duration * scen.spec.outputs.record_rate_hz) + 1)
         disk += drawn * _PHYSICS_SAMPLE_BYTES
     video = scen.spec.outputs.video
+    video_bytes = 0
     if video.enabled:
         frames = math.ceil(scen.duration * video.fps / video.playback_speed)
-        disk += int(frames * _VIDEO_FRAME_BYTES * video.width * video.height / (640 * 480))
-    return Budget(recorded, slip, memory, disk)
+        video_bytes = int(frames * _VIDEO_FRAME_BYTES * video.width * video.height / (640 * 480))
+    return Budget(recorded, slip, memory, disk + video_bytes, video_bytes)
 
 
 def _available_memory() -> int | None:
@@ -178,6 +180,16 @@ def check_budget(scen: Scenario, out: Path, outputs_width: int) -> Budget:
             fix + (", or free memory." if cap != budget else f", or raise {BUDGET_ENV}."),
         )
     free = _free_disk(out)
+    if free is not None and b.disk_bytes > _SHARE * free and 2 * b.video_bytes > b.disk_bytes:
+        raise ScenarioError(
+            str(scen.path),
+            "outputs.video",
+            f"the run would write about {b.disk_bytes / 2**30:.2f} GiB into {out}, "
+            f"{b.video_bytes / 2**30:.2f} GiB of it the video, more than 80 % of the "
+            f"{free / 2**30:.2f} GiB free there.",
+            "lower outputs.video.fps, width or height, raise outputs.video.playback_speed, turn the "
+            "video off, or give --out a folder on a disk with room.",
+        )
     if free is not None and b.disk_bytes > _SHARE * free:
         raise ScenarioError(
             str(scen.path),

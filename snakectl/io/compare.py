@@ -32,6 +32,8 @@ import numpy as np
 from snakectl.io.errors import ScenarioError
 
 _DPI = 130
+#: The time axis: a time-scaled run is drawn on the clock of the scenario it slows down.
+_TIME_LABEL = "t / time_scale, s (the unscaled scenario's time)"
 COMPARE_FILES = (
     "compare_z.png",
     "compare_errors.png",
@@ -78,6 +80,13 @@ def read_run(folder) -> RunData:
     """
     folder = Path(folder)
     summary_path = folder / "summary.json"
+    if not folder.is_dir():
+        raise ScenarioError(
+            str(folder),
+            None,
+            "there is no such folder." if not folder.exists() else "this is a file, not a run folder.",
+            "give folders that `snakectl run` wrote (e.g. runs/paper_section5).",
+        )
     if not summary_path.is_file():
         raise ScenarioError(
             str(folder),
@@ -134,7 +143,7 @@ def figure_z(runs, path) -> str:
     for r, c in zip(runs, _colors(len(runs)), strict=True):
         if "z_norm" in r.ts:
             ax.semilogy(r.t, np.maximum(r.ts["z_norm"], 1e-16), color=c, label=r.label)
-    ax.set(xlabel="scenario time t / time_scale, s", ylabel="||z||", title="tracking error ||z||")
+    ax.set(xlabel=_TIME_LABEL, ylabel="||z||", title="tracking error ||z||")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     return _finish(fig, path)
@@ -146,7 +155,7 @@ def figure_errors(runs, path) -> str:
         a1.plot(r.t, r.ts["position_error"], color=c, label=r.label)
         a2.plot(r.t, r.ts["heading_error"], color=c, label=r.label)
     a1.set(ylabel="position error, m", title="tracking errors")
-    a2.set(xlabel="scenario time t / time_scale, s", ylabel="heading error, rad")
+    a2.set(xlabel=_TIME_LABEL, ylabel="heading error, rad")
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     a1.legend(fontsize=8)
@@ -158,12 +167,13 @@ def figure_shape(runs, path) -> str:
     for r, c in zip(runs, _colors(len(runs)), strict=True):
         for i, ax in enumerate(axes):
             ax.plot(r.t, r.ts["phi"][:, i], color=c, label=r.label)
-            ax.plot(r.t, r.ts["phi_r"][:, i], color=c, lw=0.8, ls="--", label=f"{r.label}: phi_r{i + 1}")
+            ax.plot(r.t, r.ts["phi_r"][:, i], color=c, lw=0.8, ls="--", label=f"{r.label}: reference")
     for i, ax in enumerate(axes):
         ax.set(ylabel=f"phi{i + 1}, rad")
         ax.grid(True, alpha=0.3)
-    axes[0].set_title("shape phi (solid) and reference phi_r (dashed)")
-    axes[-1].set_xlabel("scenario time t / time_scale, s")
+    axes[0].set_title("phi1 (solid) and its reference phi_r1 (dashed)", fontsize=10)
+    axes[1].set_title("phi2 (solid) and its reference phi_r2 (dashed)", fontsize=10)
+    axes[-1].set_xlabel(_TIME_LABEL)
     axes[0].legend(fontsize=7, ncol=2)
     return _finish(fig, path)
 
@@ -176,8 +186,9 @@ def figure_slip(runs, path) -> str:
             without.append(r.label)
             continue
         t = np.asarray(r.ts["slip_t"], float) / r.time_scale
+        # from the second sample on: the first is the settled snake at rest (about 1e-12 m/s)
         a1.semilogy(
-            t, np.maximum(np.max(np.abs(r.ts["slip_lateral"]), axis=1), 1e-12), color=c, label=r.label
+            t[1:], np.maximum(np.max(np.abs(r.ts["slip_lateral"][1:]), axis=1), 1e-9), color=c, label=r.label
         )
         use = r.ts["slip_friction_use"]
         worst = np.where(
@@ -185,7 +196,7 @@ def figure_slip(runs, path) -> str:
         )
         a2.plot(t, worst, color=c, label=r.label)
     a1.set(ylabel="max over wheels |lateral slip|, m/s", title="slip and friction use (physics runs)")
-    a2.set(xlabel="scenario time t / time_scale, s", ylabel="max friction use")
+    a2.set(xlabel=_TIME_LABEL, ylabel="max friction use")
     a2.axhline(1.0, color="k", lw=0.8, ls=":")
     for a in (a1, a2):
         a.grid(True, which="both", alpha=0.3)
@@ -220,8 +231,8 @@ def check_runs(runs) -> None:
             raise ScenarioError(
                 str(r.folder),
                 "recording.rrd",
-                "the run folder has no recording (written with --artifacts that skip it?).",
-                "run the scenario again with its recording.",
+                "the run folder has no recording (a study point kept with artifacts: none or failed?).",
+                "run the scenario again with `snakectl run`, which writes its recording.",
             )
 
 
@@ -232,15 +243,14 @@ def merge_recordings(runs, path) -> str:
 
     tmp = path.with_name(path.name + ".tmp")
     env = {**os.environ, "CI": "1"}  # no analytics banner, nothing sent
-    cmd = [
-        str(viewer_binary()),
-        "rrd",
-        "merge",
-        *(str(r.folder / "recording.rrd") for r in runs),
-        "-o",
-        str(tmp),
-    ]
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    sources = [str(r.folder / "recording.rrd") for r in runs]
+    proc = subprocess.run(
+        [str(viewer_binary()), "rrd", "merge", *sources, "-o", str(tmp)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
     if proc.returncode != 0:
         tmp.unlink(missing_ok=True)
         raise OSError(f"rerun rrd merge failed: {proc.stderr.strip()[-500:]}")
@@ -266,7 +276,23 @@ def compare_runs(folders, out) -> list[str]:
     runs = _unique_labels([read_run(f) for f in folders])
     check_runs(runs)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(
+            str(out), "--out", "this is a file, not a folder.", "give a folder for the comparison."
+        )
+    if (out / "summary.json").is_file():
+        raise ScenarioError(
+            str(out),
+            "--out",
+            "this is a run folder: the comparison would be written among the run's own files.",
+            "give a folder of its own, e.g. runs/compare.",
+        )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ScenarioError(
+            str(out), "--out", f"the folder cannot be created ({exc.strerror}).", "give a writable folder."
+        ) from None
     written = [
         figure_z(runs, out / "compare_z.png"),
         figure_errors(runs, out / "compare_errors.png"),

@@ -14,6 +14,7 @@ so, and the command points to the recording and to rerun's web viewer.
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 import time
 
@@ -22,12 +23,23 @@ VIEW_FPS = 60.0
 
 
 def display_problem() -> str | None:
-    """Why no window can open here (None when a display is set, or off Linux)."""
+    """Why no window can open here, or None.
+
+    On Linux a display must be named (DISPLAY or WAYLAND_DISPLAY) and reachable: GLFW is
+    initialised once in a child process, because MuJoCo's viewer ends the process when it
+    cannot initialise GLFW itself.
+    """
     if not sys.platform.startswith("linux"):
         return None
-    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
-        return None
-    return "no display: neither DISPLAY nor WAYLAND_DISPLAY is set"
+    name = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    if not name:
+        return "no display: neither DISPLAY nor WAYLAND_DISPLAY is set"
+    probe = "import sys, warnings, glfw; warnings.simplefilter('ignore'); sys.exit(0 if glfw.init() else 1)"
+    try:
+        ok = subprocess.run([sys.executable, "-c", probe], capture_output=True, timeout=30).returncode == 0
+    except subprocess.TimeoutExpired:
+        ok = False
+    return None if ok else f"no usable display: GLFW cannot open the display {name!r}"
 
 
 class ViewerClosed(Exception):

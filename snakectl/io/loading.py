@@ -596,8 +596,8 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             path,
             "outputs.video.enabled",
             f"the video renders the MuJoCo scene, and this scenario runs on the {spec.plant.type} plant.",
-            "set plant.type: mujoco (or --plant mujoco), or leave the video off: the recording draws "
-            "every run.",
+            "run it on MuJoCo (plant.type: mujoco and control_mode: zoh, or --plant mujoco --set "
+            "control_mode=zoh), or leave the video off: the recording draws every run.",
         )
     phi = scen.initial_phi()
     margin = spec.stop.singular_margin

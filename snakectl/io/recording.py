@@ -42,28 +42,33 @@ from snakectl.core import signals
 from snakectl.plants.base import Geometry
 from snakectl.plants.mujoco.spec import SEGMENTS, WHEELS
 
-_COLORS = {"tail": (90, 160, 230), "mid": (240, 170, 60), "head": (110, 200, 120)}
+#: The segments' colours: the materials of models/snake.xml, so that both drawings agree.
+_COLORS = {"tail": (89, 166, 89), "mid": (51, 115, 204), "head": (217, 89, 51)}
+_WHEEL_GREY = (165, 165, 165)
 _REFERENCE_RED = (230, 60, 60)
 _PATH_BLUE = (60, 120, 230)
+_TRAIL_BLUE = (130, 185, 255)
 _TARGET_MAGENTA = (200, 60, 200)
 _MEASURED_GREY = (150, 150, 150)
 _Z_BLACK = (230, 230, 230)  # the viewer's background is dark: ||z|| in near-white
 _REPLAY_CYAN = (120, 220, 230)
-_NORMAL_BLUE = (120, 170, 255)
-_FRICTION_ORANGE = (255, 150, 40)
-#: phi1 blue, phi2 orange; a reference or command in a lighter tint, an applied rate between.
-_JOINT = ((31, 119, 220), (255, 127, 14))
-_JOINT_LIGHT = ((150, 200, 250), (255, 205, 150))
-_JOINT_MID = ((90, 160, 240), (255, 170, 80))
+_NORMAL_WHITE = (235, 235, 235)
+_FRICTION_VIOLET = (190, 140, 255)
+#: phi1 (the head's joint) in the head's colour, phi2 (the tail's) in the tail's; a reference or
+#: command in a lighter tint, an applied rate between.
+_JOINT = (_COLORS["head"], _COLORS["tail"])
+_JOINT_LIGHT = ((250, 180, 150), (175, 225, 175))
+_JOINT_MID = ((235, 135, 100), (130, 195, 130))
 _PAIR = [(31, 119, 220), (255, 127, 14)]
-#: One colour per wheel, in the order of WHEELS (tail, mid, head; left then right).
+#: One colour per wheel, in the order of WHEELS (tail, mid, head; left then right): its
+#: segment's hue, the right wheel lighter.
 _WHEEL_COLORS = [
-    (90, 160, 230),
-    (30, 90, 170),
-    (240, 170, 60),
-    (180, 110, 20),
-    (110, 200, 120),
-    (40, 140, 60),
+    _COLORS["tail"],
+    (160, 215, 160),
+    _COLORS["mid"],
+    (140, 180, 240),
+    _COLORS["head"],
+    (245, 160, 130),
 ]
 #: Arrow lengths in the 3-D view: m per N of contact force and m per m/s of slip velocity.
 FORCE_SCALE_M_PER_N = 0.02
@@ -199,6 +204,7 @@ def _log_segments(log: _Log, ts, gamma, geo: Geometry):
     quats = (
         Rotation.from_euler("z", wy.reshape(-1)[:, None]) * Rotation.from_euler("x", 90.0, degrees=True)
     ).as_quat()
+    log.static("world/snake/wheels", rr.Cylinders3D.from_fields(colors=[_WHEEL_GREY]))
     log.rec.send_columns(
         "world/snake/wheels",
         indexes=log.index,
@@ -217,6 +223,7 @@ def _log_snake_path(log: _Log, ts):
     log.rec.send_columns(
         "world/snake/trail", indexes=log.index, columns=rr.Points3D.columns(positions=_flat(g[:, :2]))
     )
+    log.static("world/snake/trail", rr.Points3D.from_fields(colors=[_TRAIL_BLUE], radii=[0.012]))
     log.static(
         "world/snake/path",
         rr.LineStrips3D([_path(log.whole["g"][:, :2])], colors=[_PATH_BLUE], radii=[0.005]),
@@ -505,11 +512,11 @@ class _Physics:
 
         arrows("world/contacts/normal_force", FORCE_SCALE_M_PER_N * normal)
         log.static(
-            "world/contacts/normal_force", rr.Arrows3D.from_fields(colors=[_NORMAL_BLUE], radii=[0.006])
+            "world/contacts/normal_force", rr.Arrows3D.from_fields(colors=[_NORMAL_WHITE], radii=[0.006])
         )
         arrows("world/contacts/friction_force", FORCE_SCALE_M_PER_N * tangential)
         log.static(
-            "world/contacts/friction_force", rr.Arrows3D.from_fields(colors=[_FRICTION_ORANGE], radii=[0.006])
+            "world/contacts/friction_force", rr.Arrows3D.from_fields(colors=[_FRICTION_VIOLET], radii=[0.006])
         )
         arrows(
             "world/contacts/slip_velocity", SLIP_SCALE_M_PER_M_S * np.asarray(part["slip_velocity"]), colors
@@ -601,7 +608,41 @@ def _recording_id(summary: dict) -> str:
     return str(summary.get("recording_id") or summary["scenario"])
 
 
+def _key(physics: bool, ts) -> str:
+    """The 3-D views' colours in words (markdown), for the ``key`` tab."""
+    lines = [
+        "### What the 3-D views show",
+        "",
+        "| colour | what |",
+        "| --- | --- |",
+        "| green / blue / orange-red | the tail, mid and head segments |",
+        "| red line, red-green axes | the reference path and frame g_r |",
+        "| magenta axes | the TF target g_r f_g (controllers with a transverse function) |",
+        "| blue line, light blue dots | the whole path of P_c (mid axle centre), and its trail up to now |",
+    ]
+    if physics:
+        lines += [
+            "| bodies | MuJoCo's own poses (qpos): tilt, lift-off, wheel spin (the grey spoke) |",
+            f"| white arrow | the floor's normal force on a wheel in contact, {FORCE_SCALE_M_PER_N:g} m/N |",
+            f"| violet arrow | the floor's friction force on it, {FORCE_SCALE_M_PER_N:g} m/N |",
+            "| green to red arrow and dot | the contact point's slip velocity, "
+            f"{SLIP_SCALE_M_PER_M_S:g} m per m/s, coloured by friction use: green 0, yellow 0.5, red at "
+            "the friction cone |",
+            "| cyan | the kinematic replay: model (9) driven by the measured phi_dot, and its path |",
+            "",
+            f"Arrows longer than {ARROW_MAX_M:g} m (a landing impact of kN) are drawn at {ARROW_MAX_M:g} m "
+            "along their direction; the physics tab plots the values.",
+        ]
+    else:
+        lines.append("| grey | the six wheels |")
+    if "g_measured" in ts:
+        lines.append("| grey frame, line and trail | what the controller measured (perturbed run) |")
+    return "\n".join(lines) + "\n"
+
+
 def _log_properties(rec: rr.RecordingStream, summary: dict, scenario_text: str):
+    # the name the viewer lists the recording under (several runs opened together)
+    rec.send_recording_name(f"{summary.get('scenario', '?')} ({summary.get('plant', '?')})")
     facts = {k: summary[k] for k in _FACTS if k in summary}
     rec.send_property("scenario", rr.AnyValues(text=scenario_text))
     rec.send_property("run", rr.AnyValues(facts=json.dumps(facts)))
@@ -739,9 +780,8 @@ def blueprint(ts, model_name: str | None = None, video: bool = False) -> rrb.Blu
         overrides=_TRAILS,
     )
     below = [close] + ([rrb.Spatial2DView(origin="video", name="video")] if video else [])
-    left = rrb.Vertical(
-        view3d, rrb.Tabs(*below, active_tab=0) if len(below) > 1 else close, row_shares=[1, 1]
-    )
+    below.append(rrb.TextDocumentView(origin="key", name="key"))
+    left = rrb.Vertical(view3d, rrb.Tabs(*below, active_tab=0), row_shares=[1, 1])
     return rrb.Blueprint(
         rrb.Horizontal(left, rrb.Tabs(*tabs, active_tab=0), column_shares=[1, 1]),
         collapse_panels=True,
@@ -805,6 +845,7 @@ def write_recording(
         rec.flush()  # the block is in the file: its memory is freed before the next is built
     model_name = _log_slip(rec, ts, drawing if physics else None)
     _log_video(rec, video)
+    rec.log("key", rr.TextDocument(_key(physics, ts), media_type=rr.MediaType.MARKDOWN), static=True)
     _log_properties(rec, summary, scenario_text)
     rec.send_blueprint(blueprint(ts, model_name, video is not None))
     rec.flush()
