@@ -203,3 +203,46 @@ def test_a_signal_whose_exception_was_swallowed_still_stops_the_loop(overrides):
         signals.restore(previous)
     assert not result.completed and result.stop_reason == StopReason.INTERRUPTED, result.stop_message
     assert 0.25 * 20.0 < result.t[-1] < 20.0
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"control_mode": "continuous"},
+        {"control_mode": "zoh"},
+        {"control_mode": "zoh", "perturbations": {"sensor_noise": {"std": {"x": 1e-3}}}},  # Python loop
+    ],
+    ids=["continuous", "zoh_compiled", "zoh_python"],
+)
+def test_a_signal_rewrapped_as_another_exception_stops_the_loop_as_interrupted(overrides):
+    """A library that turns the signal's KeyboardInterrupt into an error of its own (a callback's
+    exception re-raised as RuntimeError) still interrupted the run: the loop stops as
+    interrupted and keeps what it recorded, instead of failing with no result."""
+    scen = load_scenario(
+        PAPER, {"duration": 20.0, "control_rate_hz": 1000.0, "outputs.figures": False, **overrides}
+    )
+    previous = signals.install()
+    try:
+
+        def progress(k, n):
+            if k > n // 4:
+                with signals.deferred():
+                    os.kill(os.getpid(), signal.SIGINT)
+                raise RuntimeError("a callback failed: KeyboardInterrupt")
+
+        result = simulate_scenario(scen, progress=progress)[0]
+    finally:
+        signals.restore(previous)
+    assert not result.completed and result.stop_reason == StopReason.INTERRUPTED, result.stop_message
+    assert 0.25 * 20.0 < result.t[-1] < 20.0
+
+
+def test_an_error_without_a_signal_is_not_taken_for_an_interruption():
+    """The same error with no signal behind it is a defect: it propagates."""
+    scen = load_scenario(PAPER, {"duration": 2.0, "outputs.figures": False})
+
+    def progress(k, n):
+        raise RuntimeError("a defect in a callback")
+
+    with pytest.raises(RuntimeError, match="a defect"):
+        simulate_scenario(scen, progress=progress)

@@ -92,6 +92,14 @@ def raise_if_received(since: int) -> None:
         raise Signalled(_received[since])
 
 
+def arrived_since(since: int) -> bool:
+    """Whether a stop signal arrived after the first ``since`` of :func:`received`. A loop asks
+    it of an exception other than ``KeyboardInterrupt``: a library that turned the signal's
+    exception into one of its own (a callback's error wrapped as ``RuntimeError``) has still
+    been interrupted, and the run stops as interrupted, not as failed."""
+    return len(_received) > since
+
+
 @contextmanager
 def atomic() -> Iterator[None]:
     """Within the block, a stop signal waits; once the block is done it is raised
@@ -107,6 +115,7 @@ def atomic() -> Iterator[None]:
 __all__ = [
     "STOP_SIGNALS",
     "Signalled",
+    "arrived_since",
     "atomic",
     "deferred",
     "exit_status",

@@ -215,6 +215,10 @@ def run_continuous(
                         break
             except KeyboardInterrupt:
                 why = interrupted_stop((k0 + k) * dt)
+            except Exception:
+                if not stop_signals.arrived_since(heard):
+                    raise
+                why = interrupted_stop((k0 + k) * dt)  # the signal's exception, rewrapped on the way
             wall += time.perf_counter() - wall0
             t_stop = (k0 + k) * dt
             if code in (_NEAR_SINGULAR, _SINGULAR_IN_STEP):

@@ -235,6 +235,10 @@ def _run_python(
         return k + 1, Stop(exc.reason, str(exc))
     except KeyboardInterrupt:
         return k, interrupted_stop(float(t[k]))
+    except Exception:
+        if not signals.arrived_since(heard):
+            raise
+        return k, interrupted_stop(float(t[k]))  # the signal's exception, rewrapped on the way
     return k + 1, why  # the stopping sample is kept
 
 
@@ -257,6 +261,10 @@ def _run_compiled(plant, kernel, ref, dt, stop, state, ctrl, tns, final, k0, n, 
             signals.raise_if_received(heard)
     except KeyboardInterrupt:
         return k, interrupted_stop(float(plant.time))
+    except Exception:
+        if not signals.arrived_since(heard):
+            raise
+        return k, interrupted_stop(float(plant.time))  # the signal's exception, rewrapped on the way
     if why is not None and why.reason in _ON_SAMPLE and k < m:
         return k + 1, why
     return k, why
