@@ -576,7 +576,9 @@ def _cmd_tf_check(args) -> int:
         if not hasattr(cfg, "tf"):
             plans.append((scen, cfg, None, None))
             continue
-        n_times = scen.duration / (args.step * scen.time_scale)
+        # --step is paper time: on the run's axis it is stretched by the largest slow-down
+        step = args.step * float(max(scen.clock.scales))
+        n_times = scen.duration / step
         if n_times > MAX_TF_TIMES:
             raise ScenarioError(
                 str(path),
@@ -585,7 +587,7 @@ def _cmd_tf_check(args) -> int:
                 f"{n_times:.3g} instants, more than {MAX_TF_TIMES:.0e}.",
                 f"raise --step to at least {scen.spec.duration / MAX_TF_TIMES:.3g} s.",
             )
-        times, shapes = visited_shapes(scen.reference(), scen.duration, step=args.step * scen.time_scale)
+        times, shapes = visited_shapes(scen.reference(), scen.duration, step=step)
         n_eval = args.n_theta * args.n_rot * len(shapes)
         if n_eval > MAX_TF_EVALUATIONS:
             raise ScenarioError(

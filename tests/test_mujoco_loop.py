@@ -3,6 +3,7 @@
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from snakectl.io.loading import load_scenario
 from snakectl.io.run import build_plant
@@ -29,3 +30,35 @@ def test_compiled_loop_equals_the_python_loop():
     np.testing.assert_array_equal(a.ctrl, b.ctrl)
     np.testing.assert_array_equal(plants[0].slip_log(), plants[1].slip_log())
     np.testing.assert_array_equal(plants[0].liftoff_fraction(), plants[1].liftoff_fraction())
+
+
+def test_compiled_loop_equals_the_python_loop_across_a_change_of_time_scale():
+    """A per-row time scale rescales the gains mid-run: both loops change them on the same
+    instant (the compiled one ends its chunk there)."""
+    table = [
+        {"t0": 0.0, "t1": 0.2, "v": [0.05, 0.0, 0.0]},
+        {"t0": 0.2, "t1": 0.5, "v": [0.05, 0.0, 0.05]},
+    ]
+    scen = load_scenario(
+        ROOT / "scenarios" / "paper_section5_mujoco_slow.yaml",
+        {
+            "duration": 0.4,
+            "time_scale": [1.0, 2.0],
+            "reference.table": table,
+            "control_rate_hz": 500.0,
+            "plant.slip_rate_hz": 250.0,
+            "expect": [],
+        },
+    )
+    assert scen.reference().scale_changes() == [(0.2, 2.0)]
+    runs = []
+    for compiled in (False, True):
+        plant = build_plant(scen)
+        ctl = scen.build_controller()
+        run, _ = simulate(plant, ctl, scen.reference(), scen.dt, scen.n_steps, compiled=compiled)
+        runs.append((run, ctl))
+    (a, ca), (b, cb) = runs
+    assert a.completed and b.completed and a.t[-1] == pytest.approx(0.6)
+    np.testing.assert_array_equal(a.state, b.state)
+    np.testing.assert_array_equal(a.ctrl, b.ctrl)
+    assert ca.params[1] == cb.params[1] == scen.spec.controller.k_g / 2.0

@@ -11,8 +11,8 @@
 * ``compare.rrd``: every run's recording in one file (``rerun rrd merge``), each its own
   recording (its own recording id), so that the viewer lists them side by side.
 
-Time is each run's scenario time ``t / time_scale`` (s): a time-scaled run is drawn on the time
-axis of the scenario it slows down.
+Time is each run's scenario time ``t / time_scale`` (s; row by row under a per-row time scale):
+a time-scaled run is drawn on the time axis of the scenario it slows down.
 """
 
 from __future__ import annotations
@@ -55,19 +55,27 @@ class RunData:
     summary : dict
     ts : dict of str to ndarray
         ``timeseries.npz``.
-    time_scale : float
     """
 
     folder: Path
     label: str
     summary: dict
     ts: dict
-    time_scale: float
+
+    def paper_time(self, t) -> np.ndarray:
+        """The unscaled scenario's time at run times t, s: t / time_scale, or through the
+        summary's ``clock`` knots under a per-row time scale."""
+        t = np.asarray(t, float)
+        clock = self.summary.get("clock")
+        scale = self.summary.get("time_scale") or 1.0
+        if isinstance(scale, (int, float)) or not clock:
+            return t / float(scale if isinstance(scale, (int, float)) else 1.0)
+        return np.interp(t, clock["t_s"], clock["paper_t_s"])
 
     @property
     def t(self) -> np.ndarray:
         """Scenario time of the samples, s."""
-        return np.asarray(self.ts["t"], float) / self.time_scale
+        return self.paper_time(self.ts["t"])
 
 
 def read_run(folder) -> RunData:
@@ -112,7 +120,7 @@ def read_run(folder) -> RunData:
             "run the scenario again (a run stopped before its first sample has none).",
         ) from None
     label = f"{summary.get('scenario', folder.name)} ({summary.get('plant', '?')})"
-    return RunData(folder, label, summary, ts, float(summary.get("time_scale") or 1.0))
+    return RunData(folder, label, summary, ts)
 
 
 def _unique_labels(runs: list[RunData]) -> list[RunData]:
@@ -122,7 +130,7 @@ def _unique_labels(runs: list[RunData]) -> list[RunData]:
         n = seen.get(r.label, 0)
         seen[r.label] = n + 1
         label = r.label if n == 0 else f"{r.label} [{r.folder.name}]"
-        out.append(RunData(r.folder, label, r.summary, r.ts, r.time_scale))
+        out.append(RunData(r.folder, label, r.summary, r.ts))
     return out
 
 
@@ -185,7 +193,7 @@ def figure_slip(runs, path) -> str:
         if "slip_t" not in r.ts:
             without.append(r.label)
             continue
-        t = np.asarray(r.ts["slip_t"], float) / r.time_scale
+        t = r.paper_time(r.ts["slip_t"])
         # from the second sample on: the first is the settled snake at rest (about 1e-12 m/s)
         a1.semilogy(
             t[1:], np.maximum(np.max(np.abs(r.ts["slip_lateral"][1:]), axis=1), 1e-9), color=c, label=r.label

@@ -497,6 +497,14 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             f"the table ends at t = {t} s, before the end of the run (duration = {spec.duration} s).",
             "add rows up to the duration, or shorten 'duration'.",
         )
+    if not isinstance(spec.time_scale, (int, float)) and len(spec.time_scale) != len(rows):
+        raise ScenarioError(
+            path,
+            "time_scale",
+            f"time_scale lists {len(spec.time_scale)} factors, but {where} has {len(rows)} rows: a list "
+            "gives one slow-down per row.",
+            f"give {len(rows)} factors, one per row in order, or one number for the whole run.",
+        )
     n = scen.duration * spec.control_rate_hz
     if n > MAX_STEPS:
         raise ScenarioError(
@@ -505,7 +513,7 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             f"duration x control_rate_hz = {n:.3g} control steps is more than {_MAX_STEPS_TEXT}.",
             "lower the control rate or the duration.",
         )
-    if scen.time_scale != 1.0 and not hasattr(spec.controller, "time_scaled"):
+    if scen.time_scale not in (1.0, [1.0] * len(rows)) and not hasattr(spec.controller, "time_scaled"):
         raise ScenarioError(
             path,
             "time_scale",
@@ -514,6 +522,14 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             "use time_scale: 1, or give the controller's spec a time_scaled(s) method.",
         )
     controller = scen.build_controller()
+    if not scen.clock.uniform and not hasattr(controller, "rescale_time"):
+        raise ScenarioError(
+            path,
+            "time_scale",
+            f"the {spec.controller.type} controller cannot change its time scale during a run (it has no "
+            "rescale_time method), which a per-row time_scale asks of it.",
+            "give one number for the whole run, or give the controller a rescale_time(ratio) method.",
+        )
     names = controller.signals.names
     clash = sorted(set(names[1:]) & set(RESERVED_COLUMNS))
     if names[:1] != ("phi_dot_cmd",) or controller.signals.slice("phi_dot_cmd") != slice(0, 2) or clash:

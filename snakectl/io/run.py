@@ -672,6 +672,7 @@ def run_scenario(
             "duration_s": float(result.t[-1]),
             "duration_requested_s": scen.duration,
             "time_scale": scen.time_scale,
+            "clock": _clock(scen),
             "completed": result.completed,
             "stop_reason": result.stop_reason,
             "stop_message": result.stop_message,
@@ -723,6 +724,13 @@ def run_scenario(
     except OSError as exc:
         raise _write_failed(scen, out, exc, phase.now) from None
     return RunOutcome(summary=summary, result=result, out_dir=out)
+
+
+def _clock(scen: Scenario) -> dict:
+    """The run's time against the unscaled table's at the row boundaries (piecewise linear
+    between them): how a time-scaled run is put back on the paper's time axis."""
+    clock = scen.clock
+    return {"t_s": clock.t_knots.tolist(), "paper_t_s": clock.tau_knots.tolist()}
 
 
 def _perturbation_summary(scen: Scenario, plant) -> dict:

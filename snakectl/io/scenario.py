@@ -7,6 +7,7 @@ the components through the registry, so that no caller dispatches on a component
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -14,6 +15,7 @@ import numpy as np
 
 from snakectl.core import registry
 from snakectl.kinematics.snake import nominal_stance
+from snakectl.reference.spec import RunClock, row_scales
 from snakectl.reference.table import Reference
 
 #: gamma* when the controller's settings have none, rad.
@@ -79,20 +81,35 @@ class Scenario:
         return 1.0 / self.spec.control_rate_hz
 
     @property
-    def time_scale(self) -> float:
-        """The slow-down factor s of ``time_scale``."""
+    def time_scale(self) -> float | list[float]:
+        """The slow-down ``time_scale``: one factor s, or one per row of the reference table."""
         return self.spec.time_scale
 
     @property
+    def clock(self) -> RunClock:
+        """The map between the run's time and the unscaled table's time (:class:`RunClock`)."""
+        rows = self.spec.reference.rows
+        return RunClock([(r.t0, r.t1) for r in rows], row_scales(self.time_scale, len(rows)))
+
+    @property
+    def first_scale(self) -> float:
+        """The slow-down of the first row (the only one when ``time_scale`` is a number)."""
+        return self.clock.scales[0]
+
+    @property
     def duration(self) -> float:
-        """Simulated time of the run, s: ``duration`` times the time scale."""
-        return self.spec.duration * self.time_scale
+        """Simulated time of the run, s: ``duration`` of the unscaled table, stretched row by row."""
+        return float(self.clock.run_time(self.spec.duration))
 
     @property
     def rows(self) -> list[tuple[float, float]]:
         """The reference table's rows (t0, t1) on the run's (scaled) time axis, s."""
-        s = self.time_scale
-        return [(r.t0 * s, r.t1 * s) for r in self.spec.reference.rows]
+        clock = self.clock
+        if clock.uniform:
+            s = clock.scales[0]
+            return [(r.t0 * s, r.t1 * s) for r in self.spec.reference.rows]
+        t = clock.t_knots
+        return [(float(a), float(b)) for a, b in itertools.pairwise(t)]
 
     @property
     def n_steps(self) -> int:
@@ -123,10 +140,11 @@ class Scenario:
         return length, gamma
 
     def controller_spec(self):
-        """The controller's settings on the run's time axis (``time_scaled`` by s), believing
+        """The controller's settings on the run's time axis (``time_scaled`` by the first row's s), believing
         the snake's geometry (:meth:`believed_geometry`) if its spec takes one."""
         c = self.spec.controller
-        c = c if self.time_scale == 1.0 else c.time_scaled(self.time_scale)
+        s = self.first_scale  # a per-row time scale rescales the gains where it changes
+        c = c if s == 1.0 else c.time_scaled(s)
         if hasattr(c, "believing"):
             length, gamma = self.believed_geometry()
             c = c.believing(length, None if gamma == self.gamma else gamma)
@@ -144,9 +162,9 @@ class Scenario:
 
     def reference(self) -> Reference:
         """The reference on the run's time axis (times x s, velocities / s, slopes / s^2,
-        beta / s^2), which traces the same path as the unscaled one, with the reference shape
-        eta_r of (36) for the geometry the controller believes (:meth:`believed_geometry`): it is
-        part of the controller's design."""
+        beta / s^2, with each row's s), which traces the same path as the unscaled one, with the
+        reference shape eta_r of (36) for the geometry the controller believes
+        (:meth:`believed_geometry`): it is part of the controller's design."""
         length, gamma = self.believed_geometry()
         return self.spec.reference.build(gamma, self.time_scale, length)
 

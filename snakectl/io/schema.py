@@ -24,6 +24,9 @@ from snakectl.sim.stop import StopSpec
 #: The type a component key takes when its mapping names none.
 DEFAULT_TYPES = {"plant": "kinematic", "controller": "tf", "generator": None}
 #: Where each kind of component sits in a scenario, as a key path.
+#: One slow-down factor s.
+_Scale = Annotated[float, Field(ge=1.0, le=1000.0)]
+
 UNION_PATHS = {("plant",): "plant", ("controller",): "controller", ("reference", "generator"): "generator"}
 
 
@@ -146,10 +149,11 @@ class _ScenarioFields(Spec):
     seed: Annotated[int, Field(ge=0)] = 0
     """Seed (>= 0) of every random draw: the sensor noise and the MuJoCo wheel frictions and terrain of
     `perturbations` (each from its own stream of the seed); the same seed gives the same run."""
-    time_scale: Annotated[float, Field(ge=1.0, le=1000.0)] = 1.0
-    """Slow the whole scenario by s (1 <= s <= 1000) along the same path: duration and row times x s,
+    time_scale: _Scale | Annotated[list[_Scale], Field(min_length=1)] = 1.0
+    """Slow the scenario by s (1 <= s <= 1000) along the same path: duration and row times x s,
     velocities / s, ramp slopes / s^2, gains k_g, k_eta / s, beta / s^2; ``control_rate_hz`` is not
-    scaled.
+    scaled. A list gives one s per row of the reference table: each row is stretched by its own s,
+    the reference continuous where s changes, the gains rescaled there.
     """
     initial: InitialSpec = InitialSpec()
     """Initial state."""

@@ -71,7 +71,7 @@ def _range(info) -> str:
         parts.append(", ".join(f"`{v}`" for v in literals))
     if type(None) in _plain(info.annotation):
         parts.append("`null`")
-    return "; ".join(parts)
+    return "; ".join(dict.fromkeys(parts))  # a bound shared by a number and a list of them once
 
 
 def _plain(ann) -> list:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
+import numpy as np
 from pydantic import Field
 
 from snakectl.core import registry
@@ -50,25 +51,95 @@ class ReferenceSpecBase(Spec):
         rows = registry.get("generator", self.generator.type).factory(self.generator)
         return [r if isinstance(r, RowSpec) else RowSpec(**r) for r in rows]
 
-    def build(self, gamma: float, time_scale: float = 1.0, link_length: float = 1.0) -> Reference:
-        """The reference on the run's time axis: times x s, velocities / s, slopes / s^2 and
-        beta / s^2, which traces the same path as the unscaled one.
+    def build(self, gamma: float, time_scale=1.0, link_length: float = 1.0) -> Reference:
+        """The reference on the run's time axis: each row's times stretched by its slow-down s
+        (row after row, so that the reference stays continuous where s changes), velocities / s,
+        slopes / s^2 and beta / s^2, which traces the same path as the unscaled table.
 
         Parameters
         ----------
         gamma : float
             gamma*, rad.
-        time_scale : float
-            The slow-down s >= 1.
+        time_scale : float or sequence of float
+            The slow-down s >= 1, or one per row of the table.
         link_length : float
             L of the snake the reference shape eta_r is for, m.
         """
-        s = time_scale
-        segs = [
-            Segment(row.t0 * s, row.t1 * s, tuple(v / s for v in row.v), tuple(a / s**2 for a in row.dv_dt))
-            for row in self.rows
-        ]
-        return Reference(segs, gamma, self.beta / s**2, self.g0, link_length)
+        rows = self.rows
+        scales = row_scales(time_scale, len(rows))
+        uniform = len(set(scales)) == 1
+        segs, t = [], 0.0
+        for row, s in zip(rows, scales, strict=True):
+            # a uniform slow-down keeps the products row.t0 x s (the numbers of a scalar s)
+            t0 = row.t0 * s if uniform else t
+            t1 = row.t1 * s if uniform else t + (row.t1 - row.t0) * s
+            segs.append(
+                Segment(
+                    t0,
+                    t1,
+                    tuple(v / s for v in row.v),
+                    tuple(a / s**2 for a in row.dv_dt),
+                    beta=None if uniform else self.beta / s**2,
+                    scale=s,
+                )
+            )
+            t = t1
+        return Reference(segs, gamma, self.beta / scales[0] ** 2, self.g0, link_length)
 
 
-__all__ = ["ReferenceSpecBase", "RowSpec"]
+def row_scales(time_scale, n_rows: int) -> list[float]:
+    """One slow-down per row from a scenario's ``time_scale`` (a number, or a list of one per row).
+
+    Raises
+    ------
+    ValueError
+        A list whose length is not ``n_rows``.
+    """
+    if isinstance(time_scale, (int, float)):
+        return [float(time_scale)] * n_rows
+    scales = [float(s) for s in time_scale]
+    if len(scales) != n_rows:
+        raise ValueError(f"time_scale has {len(scales)} factors for {n_rows} rows")
+    return scales
+
+
+class RunClock:
+    """The map between a run's time t and the unscaled table's (paper) time tau under a per-row
+    slow-down: piecewise linear, dt / dtau = s of the row.
+
+    Parameters
+    ----------
+    rows : sequence of (t0, t1)
+        The unscaled rows, s.
+    scales : sequence of float
+        The slow-down of each row.
+    """
+
+    def __init__(self, rows, scales):
+        tau = [rows[0][0]] + [r[1] for r in rows]
+        t = [0.0]
+        for (a, b), s in zip(rows, scales, strict=True):
+            t.append(t[-1] + (b - a) * s)
+        self.tau_knots = np.asarray(tau, dtype=float)
+        self.t_knots = np.asarray(t, dtype=float)
+        self.scales = np.asarray(scales, dtype=float)
+
+    @property
+    def uniform(self) -> bool:
+        """Whether every row has the same slow-down."""
+        return bool(np.all(self.scales == self.scales[0]))
+
+    def run_time(self, tau):
+        """t(tau), s (tau within the table; a uniform s: tau x s exactly)."""
+        if self.uniform:
+            return np.asarray(tau, dtype=float) * self.scales[0]
+        return np.interp(tau, self.tau_knots, self.t_knots)
+
+    def paper_time(self, t):
+        """tau(t), s."""
+        if self.uniform:
+            return np.asarray(t, dtype=float) / self.scales[0]
+        return np.interp(t, self.t_knots, self.tau_knots)
+
+
+__all__ = ["ReferenceSpecBase", "RowSpec", "RunClock", "row_scales"]

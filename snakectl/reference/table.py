@@ -42,12 +42,19 @@ class Segment:
         v_r at t0 (m/s, m/s, rad/s).
     dv_dt : tuple of float
         Slope of v_r on the row (m/s^2, m/s^2, rad/s^2).
+    beta : float or None
+        Regularisation of (36) on this row, (m/s)^2; None: the reference's.
+    scale : float
+        The slow-down s this row was built with from the unscaled table (1: none): the
+        controller's gains on the row are its unscaled ones / s (:meth:`Reference.scale_changes`).
     """
 
     t0: float
     t1: float
     v: tuple[float, float, float]
     dv_dt: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    beta: float | None = None
+    scale: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -121,6 +128,11 @@ class Reference:
             t = s.t1
         if not beta > 0.0:
             raise ValueError(f"beta must be positive, got {beta}")
+        for k, s in enumerate(segments):
+            if s.beta is not None and not s.beta > 0.0:
+                raise ValueError(f"row {k} has beta={s.beta}, which must be positive")
+            if not s.scale > 0.0:
+                raise ValueError(f"row {k} has scale={s.scale}, which must be positive")
         self.segments = tuple(segments)
         self.gamma = float(gamma)
         self.beta = float(beta)
@@ -131,6 +143,7 @@ class Reference:
         self._t0 = np.array([s.t0 for s in segments])
         self._v = np.array([s.v for s in segments], dtype=float)
         self._dv = np.array([s.dv_dt for s in segments], dtype=float)
+        self._beta = np.array([self.beta if s.beta is None else s.beta for s in segments], dtype=float)
         # theta_r at each row start, exact
         dur = np.array([s.t1 - s.t0 for s in segments])
         dth = self._v[:, 2] * dur + 0.5 * self._dv[:, 2] * dur**2
@@ -140,6 +153,22 @@ class Reference:
     def end_time(self) -> float:
         """End of the last row, s."""
         return self.segments[-1].t1
+
+    @property
+    def uniformly_scaled(self) -> bool:
+        """Whether every row was built with the same slow-down (then the controller's gains are
+        the same throughout)."""
+        return len({s.scale for s in self.segments}) == 1
+
+    def scale_changes(self) -> list[tuple[float, float]]:
+        """Where the slow-down changes from one row to the next: (row start t0 s, the new row's
+        s) for every row whose s differs from the previous row's. A controller built for the
+        first row's s rescales its gains by s_first / s there."""
+        out = []
+        for prev, seg in zip(self.segments[:-1], self.segments[1:], strict=True):
+            if seg.scale != prev.scale:
+                out.append((seg.t0, seg.scale))
+        return out
 
     @property
     def breakpoints(self) -> np.ndarray:
@@ -174,7 +203,7 @@ class Reference:
         v, dv = self.velocity(t, limit)
         u, w = v[..., 0], v[..., 2]
         du, dw = dv[..., 0], dv[..., 2]
-        den = u * u + self.beta
+        den = u * u + self._beta[self.row_of(t, limit)]
         L = self.link_length
         rho = L * (w * u / den)
         rho_dot = L * ((dw * u + w * du) / den - w * u * 2.0 * u * du / den**2)

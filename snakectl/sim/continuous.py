@@ -27,6 +27,7 @@ from snakectl.plants.kinematic import DET_FLOOR
 from snakectl.reference.table import Reference
 from snakectl.sim.record import CHUNK, Recorder
 from snakectl.sim.result import RunResult
+from snakectl.sim.retime import GainSchedule
 from snakectl.sim.stop import Stop, StopSpec, interrupted_stop
 
 # status of a kernel call: the stops found on a sample (its shape, its command) keep that sample;
@@ -119,6 +120,7 @@ def run_continuous(
     progress=None,
     record_stride: int = 1,
     on_chunk=None,
+    gains: GainSchedule | None = None,
 ) -> RunResult:
     """Integrate the continuous-time closed loop with RK4 at step dt.
 
@@ -144,6 +146,9 @@ def run_continuous(
         Keep every ``record_stride``-th sample, and the last (1: all of them).
     on_chunk : callable, optional
         ``on_chunk(k0, chunk)`` with every chunk at the full rate (:mod:`snakectl.sim.record`).
+    gains : GainSchedule, optional
+        Where a per-row time scale rescales the law's gains in ``form.params`` (chunks end
+        there; a step takes the gains of the row it starts in).
 
     Returns
     -------
@@ -165,6 +170,9 @@ def run_continuous(
     try:
         while k0 < n_steps and why is None:
             k1 = min(n_steps, k0 + CHUNK)
+            if gains is not None:
+                k1 = gains.chunk_end(k0, k1)
+                gains.apply(k0)
             m = k1 - k0
             final = k1 == n_steps
             rh = half.sample(np.arange(2 * k0, min(2 * k1, 2 * n_steps - 1)) * (0.5 * dt))

@@ -10,6 +10,7 @@ from snakectl.reference.table import Reference
 from snakectl.sim.channel import Channel
 from snakectl.sim.continuous import run_continuous
 from snakectl.sim.result import RunResult
+from snakectl.sim.retime import GainSchedule
 from snakectl.sim.stop import StopSpec
 from snakectl.sim.zoh import run_zoh
 
@@ -64,6 +65,8 @@ def simulate(
     controller : Controller
         Not yet reset: its state is initialised here from the first observation.
     reference : Reference
+        With a per-row time scale, the controller's gains are rescaled where it changes
+        (:class:`~snakectl.sim.retime.GainSchedule`).
     dt : float
         Control period (``zoh``) or RK4 step (``continuous``), s.
     n_steps : int
@@ -101,6 +104,7 @@ def simulate(
         "phi0": meas[M_PHI : M_PHI + 2].tolist(),
         **controller.reset(obs),
     }
+    gains = GainSchedule.of(reference, dt, controller)
     if channel is not None:
         initial["g0_measured"] = obs.g.tolist()
         initial["phi0_measured"] = obs.phi.tolist()
@@ -120,6 +124,7 @@ def simulate(
             progress=progress,
             record_stride=record_stride,
             on_chunk=on_chunk,
+            gains=gains,
         )
     else:
         result = run_zoh(
@@ -134,6 +139,7 @@ def simulate(
             record_stride=record_stride,
             on_chunk=on_chunk,
             channel=channel,
+            gains=gains,
         )
     return result, initial
 

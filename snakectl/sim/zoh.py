@@ -32,6 +32,7 @@ from snakectl.reference.table import Reference, ReferenceSamples
 from snakectl.sim.channel import Channel
 from snakectl.sim.record import CHUNK, Recorder
 from snakectl.sim.result import RunResult
+from snakectl.sim.retime import GainSchedule
 from snakectl.sim.stop import Stop, StopSpec, interrupted_stop, non_finite_stop, shape_stop
 
 
@@ -47,6 +48,7 @@ def run_zoh(
     record_stride: int = 1,
     on_chunk=None,
     channel: Channel | None = None,
+    gains: GainSchedule | None = None,
 ) -> RunResult:
     """Run the closed loop on the time grid ``t_k = k dt`` under a zero-order hold.
 
@@ -77,6 +79,8 @@ def run_zoh(
         Sensors, delays and actuator limits between plant and controller, already started
         (:meth:`~snakectl.sim.channel.Channel.start`); None: the controller reads the plant and
         drives it directly.
+    gains : GainSchedule, optional
+        Where a per-row time scale rescales the controller's gains (chunks end there).
 
     Returns
     -------
@@ -112,6 +116,9 @@ def run_zoh(
     try:
         while k0 < n and why is None:
             k1 = min(n, k0 + CHUNK)
+            if gains is not None:
+                k1 = gains.chunk_end(k0, k1)
+                gains.apply(k0)
             cref = chunk_of(k0, k1)
             state = np.full((k1 - k0, STATE_SIZE), np.nan)
             ctrl = np.full((k1 - k0, width), np.nan)

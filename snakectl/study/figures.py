@@ -58,7 +58,9 @@ def _window_title(rows, column: str) -> str:
     for r in rows:
         t0, t1 = r.get(f"metrics.windows[{i}].t0"), r.get(f"metrics.windows[{i}].t1")
         if t0 is not None:
-            scale = _num(r.get("time_scale")) or 1.0
+            scale = r.get("time_scale", 1.0)
+            if not isinstance(scale, int | float) or isinstance(scale, bool):  # per row: the run's time
+                return f"row {i}: [{t0:g}, {t1:g}) s"
             return f"row {i}: paper time [{t0 / scale:g}, {t1 / scale:g}) s"
     return f"row {i}"
 

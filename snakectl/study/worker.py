@@ -92,7 +92,7 @@ def warm(task: dict) -> dict:
     scen = load_scenario(task["base"], task["overrides"])
     short = {
         **task["overrides"],
-        "duration": min(scen.spec.duration, WARM_STEPS * scen.dt / scen.time_scale),
+        "duration": min(scen.spec.duration, WARM_STEPS * scen.dt / scen.first_scale),
         # every control instant recorded: the short run is never too short for its record rate
         "outputs.record_rate_hz": scen.spec.control_rate_hz,
     }

@@ -62,6 +62,13 @@ class TFController(ControllerBase):
         self.alpha[:] = alpha0
         return {"alpha0": alpha0.tolist(), "z_norm0": z0, "method": "argmin ||z(0)||"}
 
+    def rescale_time(self, ratio: float) -> None:
+        """Run the law ``ratio`` times slower than the spec it was built with: gains k_g, k_eta of
+        the spec / ratio, 1/s (a per-row time scale, where the slow-down changes from s0 to s:
+        ratio = s / s0). In place: compiled loops holding :attr:`params` see the change."""
+        self.params[1] = self.spec.k_g / ratio
+        self.params[2] = self.spec.k_eta / ratio
+
     def set_alpha(self, alpha) -> None:
         """Set alpha = (theta3 rad, Q row-major) directly, e.g. to restart from a recorded state."""
         self.alpha[:] = np.asarray(alpha, dtype=float)
