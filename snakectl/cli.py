@@ -342,6 +342,80 @@ def _cmd_compare(args) -> int:
     return EXIT_OK
 
 
+def _cmd_fastest(args) -> int:
+    from snakectl.io.loading import load_scenario
+    from snakectl.study.fastest import Criteria, scenario_text, search_fastest
+
+    scen = load_scenario(args.scenario, _overrides(args))  # refuses a bad file before any run
+    if not getattr(scen.spec.plant, "keeps_slip_log", False):
+        raise ScenarioError(
+            str(scen.path),
+            "plant",
+            f"snakectl fastest measures slip, and the {scen.spec.plant.type} plant keeps no slip log.",
+            "use a MuJoCo scenario (or add --plant mujoco).",
+        )
+    try:
+        ladder = sorted({float(x) for x in args.ladder.split(",")})
+    except ValueError:
+        ladder = []
+    if not ladder or ladder[0] < 1.0 or ladder[-1] > 1000.0:
+        raise ScenarioError(
+            "--ladder",
+            None,
+            f"{args.ladder!r} is not a comma-separated list of slow-downs between 1 and 1000.",
+            "give e.g. --ladder 1,2,4,8,16,32.",
+        )
+    if not args.slip > 0.0 or (args.friction_budget is not None and not args.friction_budget > 0.0):
+        raise ScenarioError(
+            "--slip",
+            None,
+            "the slip bound and the friction budget must be positive.",
+            "give e.g. --slip 0.5.",
+        )
+    name = f"{scen.spec.name}_fast"
+    out = Path(args.out or f"runs/{name}.yaml")
+    if out.is_dir():
+        raise ScenarioError(
+            str(out), None, "--out is a folder; it names the scenario file to write.", "give a .yaml path."
+        )
+    criteria = Criteria(args.slip, args.friction_budget)
+
+    def progress(trial) -> None:
+        state = "ok" if trial.ok else trial.verdict
+        print(
+            f"{name}: row {trial.row} at s = {trial.factors[trial.row]:g}: {state}",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    sched = search_fastest(
+        args.scenario, _overrides(args), criteria, ladder, head=args.head, progress=progress
+    )
+    print(
+        f"{'row':>3}  {'paper time, s':>15}  {'s':>5}  {'run time, s':>11}  {'share':>6}  "
+        f"{'slip %':>7}  {'friction':>8}"
+    )
+    for r in sched.rows_report():
+        slip = "-" if r["lateral_slip_pct"] is None else f"{r['lateral_slip_pct']:.3f}"
+        use = "-" if r["friction_use_max"] is None else f"{r['friction_use_max']:.2f}"
+        print(
+            f"{r['row']:>3}  {r['paper_t0_s']:>6g} - {r['paper_t1_s']:<6g}  {r['time_scale']:>5g}  "
+            f"{r['run_time_s']:>11.1f}  {r['share_pct']:>5.1f}%  {slip:>7}  {use:>8}"
+        )
+    print(f"total {sched.run_time_s:.1f} s simulated, {len(sched.trials)} runs")
+    if not sched.feasible:
+        print(
+            f"{name}: row {sched.stuck_row} meets the criteria at no slow-down of the ladder (up to "
+            f"{ladder[-1]:g}); nothing written.",
+            file=sys.stderr,
+        )
+        return EXIT_RUN_STOPPED
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(scenario_text(scen.text, sched, name, criteria))
+    print(out)
+    return EXIT_OK
+
+
 class _SweepProgress:
     """A study's progress on stderr: a bar with points done, not completed and the ETA (``bar``),
     a line per finished point (``lines``), or nothing."""
@@ -802,6 +876,28 @@ def build_parser() -> argparse.ArgumentParser:
     vw.add_argument("--plant", metavar="TYPE", help="run on this plant (view needs mujoco)")
     _add_common(vw)
     vw.set_defaults(func=_cmd_view)
+    f = sub.add_parser(
+        "fastest", help="search the per-row time scale under which a MuJoCo scenario stays physically real"
+    )
+    f.add_argument("scenario", help="scenario YAML file")
+    f.add_argument(
+        "--slip", type=float, default=0.5, help="worst wheel's lateral slip RMS bound, %% (default 0.5)"
+    )
+    f.add_argument(
+        "--friction-budget", type=float, help="bound on the friction use (1 = the cone); default none"
+    )
+    f.add_argument(
+        "--ladder",
+        default="1,2,4,6,8,12,16,24,32",
+        help="candidate slow-downs, comma-separated (default 1,...,32)",
+    )
+    f.add_argument(
+        "--head", type=float, default=0.0, help="paper seconds split off each row start (default 0)"
+    )
+    f.add_argument("--out", help="the scenario file to write (default runs/NAME_fast.yaml)")
+    f.add_argument("--plant", metavar="TYPE", help=argparse.SUPPRESS)
+    _add_common(f)
+    f.set_defaults(func=_cmd_fastest)
     cm = sub.add_parser("compare", help="overlay run folders in figures and one recording file")
     cm.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run folders written by snakectl run")
     cm.add_argument("--out", help="folder for the comparison (default runs/compare)")

@@ -1,0 +1,83 @@
+"""snakectl fastest: the per-row schedule search, its criteria and its refusals."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+from hostile_cli import assert_exit, cli, shown
+
+from snakectl.io.loading import load_scenario
+from snakectl.study.fastest import Criteria, split_heads
+
+from hostile import mujoco_base, write
+
+
+def _summary(completed=True, lat=0.1, lift=0.0, use=0.5):
+    slip = {"worst_wheel_lateral_rms_pct": lat, "liftoff_fraction_max": lift, "friction_use_max": use}
+    return {
+        "completed": completed,
+        "stop_reason": None if completed else "tipped_over",
+        "metrics": {"slip": slip},
+    }
+
+
+def test_criteria_refuse_each_way_a_run_stops_being_physically_real():
+    c = Criteria(slip_pct=0.5, friction_budget=0.9)
+    assert c.verdict(_summary()) is None
+    assert "did not complete" in c.verdict(_summary(completed=False))
+    assert "lateral slip" in c.verdict(_summary(lat=0.5))
+    assert "lifted off" in c.verdict(_summary(lift=1e-6))
+    assert "friction use" in c.verdict(_summary(use=0.95))
+    assert Criteria(0.5).verdict(_summary(use=0.95)) is None  # no budget: friction use is free
+    assert "no slip metrics" in c.verdict({"completed": True, "metrics": {}})
+
+
+def test_split_heads_keeps_v_r_of_every_instant():
+    table = [
+        {"t0": 0.0, "t1": 5.0, "v": [0.0, 0.0, 0.0]},
+        {"t0": 5.0, "t1": 13.0, "v": [0.6, 0.0, 0.0], "dv_dt": [0.0, 0.0, 0.05]},
+        {"t0": 13.0, "t1": 13.5, "v": [0.6, 0.0, 0.4]},
+    ]
+    out = split_heads(table, 1.0)
+    assert [(r["t0"], r["t1"]) for r in out] == [(0.0, 5.0), (5.0, 6.0), (6.0, 13.0), (13.0, 13.5)]
+    assert out[2]["v"] == pytest.approx([0.6, 0.0, 0.05])  # v + dv_dt x head
+    assert out[1]["dv_dt"] == out[2]["dv_dt"] == [0.0, 0.0, 0.05]
+    assert split_heads(table, 0.0) == [dict(r, dv_dt=r.get("dv_dt", [0.0, 0.0, 0.0])) for r in table]
+
+
+@pytest.mark.slow
+def test_fastest_writes_a_schedule_that_holds_its_own_bounds(tmp_path: Path):
+    """A short MuJoCo scenario whose second row starts with a step of v_r: the search picks a
+    slow-down per row from the ladder, writes a scenario with them, and that scenario, run by
+    `snakectl check`, meets the bounds it declares."""
+    data = mujoco_base()
+    data["duration"] = 1.0
+    data["reference"]["table"] = [
+        {"t0": 0.0, "t1": 0.5, "v": [0.0, 0.0, 0.0]},
+        {"t0": 0.5, "t1": 1.0, "v": [0.6, 0.0, 0.0]},
+    ]
+    path = write(tmp_path, data)
+    r = cli(tmp_path, "fastest", str(path), "--ladder", "1,4,16", "--out", "fast.yaml")
+    assert_exit(r, 0)
+    fast = tmp_path / "fast.yaml"
+    spec = yaml.safe_load(fast.read_text())
+    assert len(spec["time_scale"]) == 2 and set(spec["time_scale"]) <= {1.0, 4.0, 16.0}, spec["time_scale"]
+    assert "total" in r.stdout and "share" in r.stdout, shown(r)
+    scen = load_scenario(fast)
+    assert scen.duration == pytest.approx(0.5 * sum(spec["time_scale"]))
+    check = cli(tmp_path, "check", "fast.yaml", "--out", "checked")
+    assert_exit(check, 0)
+
+
+def test_fastest_refuses_a_plant_without_slip_and_a_bad_ladder(tmp_path: Path):
+    data = mujoco_base()
+    path = write(tmp_path, data)
+    r = cli(tmp_path, "fastest", str(path), "--plant", "kinematic")
+    assert_exit(r, 2)
+    assert "slip log" in r.stderr, shown(r)
+    r = cli(tmp_path, "fastest", str(path), "--ladder", "0.5,2")
+    assert_exit(r, 2)
+    assert "--ladder" in r.stderr, shown(r)
+    assert not (tmp_path / "runs").exists()
