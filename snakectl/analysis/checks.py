@@ -51,6 +51,12 @@ SUMMARY_PATHS = {
         "started_utc",
     ),
     "transversality_along_run": ("sample_rate_hz", "sigma_min_H_min", "tf_gap_min"),
+    "reference_conditioning": (
+        "blend_s",
+        "blend_order",
+        "g_r_position_deviation_max_m",
+        "g_r_heading_deviation_max_rad",
+    ),
     "timing": (
         "wall_s",
         "compile_or_load_s",

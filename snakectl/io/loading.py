@@ -497,6 +497,15 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             f"the table ends at t = {t} s, before the end of the run (duration = {spec.duration} s).",
             "add rows up to the duration, or shorten 'duration'.",
         )
+    shortest = min(row.t1 - row.t0 for row in rows)
+    if ref.blend_s > shortest + 1e-12:
+        raise ScenarioError(
+            path,
+            "reference.blend_s",
+            f"blend_s = {ref.blend_s:g} s is longer than the shortest row of {where} ({shortest:g} s): the "
+            "blends of two neighbouring row boundaries would overlap.",
+            f"give blend_s <= {shortest:g} (or 0 to keep the steps).",
+        )
     if not isinstance(spec.time_scale, (int, float)) and len(spec.time_scale) != len(rows):
         raise ScenarioError(
             path,

@@ -673,6 +673,7 @@ def run_scenario(
             "duration_requested_s": scen.duration,
             "time_scale": scen.time_scale,
             "clock": _clock(scen),
+            "reference_conditioning": scen.conditioning(),
             "completed": result.completed,
             "stop_reason": result.stop_reason,
             "stop_message": result.stop_message,

@@ -16,7 +16,7 @@ import numpy as np
 from snakectl.core import registry
 from snakectl.kinematics.snake import nominal_stance
 from snakectl.reference.spec import RunClock, row_scales
-from snakectl.reference.table import Reference
+from snakectl.reference.table import Reference, path_deviation
 
 #: gamma* when the controller's settings have none, rad.
 DEFAULT_GAMMA = math.pi / 3
@@ -167,6 +167,18 @@ class Scenario:
         (:meth:`believed_geometry`): it is part of the controller's design."""
         length, gamma = self.believed_geometry()
         return self.spec.reference.build(gamma, self.time_scale, length)
+
+    def conditioning(self) -> dict:
+        """The reference conditioning and how far it moves g_r from the unconditioned path over
+        the run (:func:`~snakectl.reference.table.path_deviation`): the summary's
+        ``reference_conditioning``."""
+        spec = self.spec.reference
+        out = {"blend_s": spec.blend_s, "blend_order": spec.blend_order}
+        if spec.blend_s == 0.0:
+            return {**out, "g_r_position_deviation_max_m": 0.0, "g_r_heading_deviation_max_rad": 0.0}
+        length, gamma = self.believed_geometry()
+        plain = spec.unconditioned().build(gamma, self.time_scale, length)
+        return {**out, **path_deviation(self.reference(), plain, self.duration)}
 
     def initial_phi(self) -> np.ndarray:
         """The initial shape, rad."""

@@ -3,7 +3,7 @@ the generators are in :mod:`snakectl.reference.generators`)."""
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field
@@ -36,6 +36,16 @@ class ReferenceSpecBase(Spec):
     """Regularisation of theta_r_dot / v_r1 in (36), (m/s)^2 (0 < beta <= 1e4, the square of the largest
     speed).
     """
+    blend_s: bounded(0.0, MAX_TIME_S, lo_open=False) = 0.0
+    """Reference conditioning: the width, s of the unscaled table's time, of a window centred on each
+    row boundary over which v_r passes smoothly from one row to the next and eta_r from one row's shape
+    to the other's, instead of stepping (0: the steps are kept; at most the shortest row). Stretched
+    with each side's ``time_scale``; the summary reports how far g_r moves from the unconditioned path.
+    """
+    blend_order: Literal["C1", "C2"] = "C2"
+    """Continuity of the blends: ``C1`` (cubic smoothstep) or ``C2`` (quintic: v_r and eta_r twice
+    differentiable, the joint-rate command once).
+    """
     g0: Pose = [0.0, 0.0, 0.0]
     """g_r(0): x m, y m, theta rad, each within +-1e6."""
     table: Annotated[list[RowSpec], Field(min_length=1)] | None = None
@@ -52,7 +62,7 @@ class ReferenceSpecBase(Spec):
         return [r if isinstance(r, RowSpec) else RowSpec(**r) for r in rows]
 
     def build(self, gamma: float, time_scale=1.0, link_length: float = 1.0) -> Reference:
-        """The reference on the run's time axis: each row's times stretched by its slow-down s
+        """The reference on the run's time axis, with its blends: each row's times stretched by its s
         (row after row, so that the reference stays continuous where s changes), velocities / s,
         slopes / s^2 and beta / s^2, which traces the same path as the unscaled table.
 
@@ -84,7 +94,18 @@ class ReferenceSpecBase(Spec):
                 )
             )
             t = t1
-        return Reference(segs, gamma, self.beta / scales[0] ** 2, self.g0, link_length)
+        blends = None
+        if self.blend_s > 0.0:
+            h = 0.5 * self.blend_s
+            blends = [(h * scales[k], h * scales[k + 1]) for k in range(len(rows) - 1)]
+        order = 1 if self.blend_order == "C1" else 2
+        return Reference(
+            segs, gamma, self.beta / scales[0] ** 2, self.g0, link_length, blends=blends, blend_order=order
+        )
+
+    def unconditioned(self) -> ReferenceSpecBase:
+        """The same reference without blends (the path the conditioning is measured against)."""
+        return self.model_copy(update={"blend_s": 0.0})
 
 
 def row_scales(time_scale, n_rows: int) -> list[float]:

@@ -114,9 +114,20 @@ class Reference:
         g_r(0) (m, m, rad).
     link_length : float
         L of the snake the shape is for, m (that of the controller's model).
+    blends : sequence of (float, float), optional
+        Reference conditioning: per interior row boundary b, the half-widths (h_left, h_right) s
+        of a window [b - h_left, b + h_right] over which v_r passes smoothly from the row before
+        to the row after, and eta_r from the one row's shape to the other's (each row's formula
+        continued across b, mixed by a smoothstep); (0, 0): the step is kept. The windows must
+        not overlap. None: no conditioning (the unconditioned numbers, bit for bit).
+    blend_order : {1, 2}
+        Continuity of the blends: C1 (the cubic smoothstep 3 s^2 - 2 s^3) or C2 (the quintic
+        6 s^5 - 15 s^4 + 10 s^3).
     """
 
-    def __init__(self, segments, gamma, beta, g0=(0.0, 0.0, 0.0), link_length=1.0):
+    def __init__(
+        self, segments, gamma, beta, g0=(0.0, 0.0, 0.0), link_length=1.0, blends=None, blend_order=2
+    ):
         if not segments:
             raise ValueError("the reference table has no rows")
         t = 0.0
@@ -148,11 +159,106 @@ class Reference:
         dur = np.array([s.t1 - s.t0 for s in segments])
         dth = self._v[:, 2] * dur + 0.5 * self._dv[:, 2] * dur**2
         self._theta_start = self.g0[2] + np.concatenate([[0.0], np.cumsum(dth)[:-1]])
+        if blend_order not in (1, 2):
+            raise ValueError(f"blend_order must be 1 or 2, got {blend_order}")
+        self.blend_order = int(blend_order)
+        self._win = self._windows(blends)
+        if self._win.size:
+            # theta_r with the blends: each window changes the heading by D_j from then on
+            a, c = self._win[:, 0], self._win[:, 1]
+            D = self._blend_turn(np.arange(len(a)), c) - (self._theta_rows(c) - self._theta_rows(a))
+            self._turn_before = np.concatenate([[0.0], np.cumsum(D)])
 
     @property
     def end_time(self) -> float:
         """End of the last row, s."""
         return self.segments[-1].t1
+
+    def _windows(self, blends) -> np.ndarray:
+        """The blend windows (a, c, left row, right row), shape (m, 4), in time order."""
+        if blends is None:
+            return np.empty((0, 4))
+        blends = list(blends)
+        if len(blends) != len(self.segments) - 1:
+            raise ValueError(f"{len(blends)} blends for {len(self.segments) - 1} row boundaries")
+        out, end = [], 0.0
+        for k, (hl, hr) in enumerate(blends):
+            if hl < 0.0 or hr < 0.0:
+                raise ValueError(f"boundary {k} has a negative blend half-width")
+            if hl == 0.0 and hr == 0.0:
+                continue
+            b = self.segments[k + 1].t0
+            a, c = b - hl, b + hr
+            if not (a >= end - 1e-12 and c <= self.segments[k + 1].t1 + 1e-12 and hl > 0 and hr > 0):
+                raise ValueError(
+                    f"the blend at boundary {k} (t = {b:g} s) overlaps a row end or another blend"
+                )
+            out.append((a, c, k, k + 1))
+            end = c
+        return np.asarray(out, dtype=float).reshape(-1, 4)
+
+    @property
+    def conditioned(self) -> bool:
+        """Whether any row boundary is blended."""
+        return bool(self._win.size)
+
+    @property
+    def knots(self) -> np.ndarray:
+        """Where v_r is not smooth: the row boundaries, and with blends the window edges, s
+        (the position quadrature splits its intervals there)."""
+        if not self._win.size:
+            return self.breakpoints
+        return np.union1d(self.breakpoints, self._win[:, :2].ravel())
+
+    def _window_of(self, t):
+        """Index of the blend window each t falls in (a <= t < c), or -1."""
+        t = np.asarray(t, dtype=float)
+        if not self._win.size:
+            return np.full(t.shape, -1)
+        j = np.searchsorted(self._win[:, 0], t, side="right") - 1
+        inside = (j >= 0) & (t < self._win[np.clip(j, 0, None), 1])
+        return np.where(inside, j, -1)
+
+    def _smoothstep(self, sig):
+        """w(sig) and dw/dsig of the blend order."""
+        if self.blend_order == 1:
+            return sig * sig * (3.0 - 2.0 * sig), 6.0 * sig * (1.0 - sig)
+        return sig**3 * (10.0 + sig * (-15.0 + 6.0 * sig)), 30.0 * sig**2 * (1.0 - sig) ** 2
+
+    def _rows_v(self, k, t):
+        """Row k's v_r formula at t (continued outside the row), shape (..., 3)."""
+        return self._v[k] + self._dv[k] * (np.asarray(t, float) - self._t0[k])[..., None]
+
+    def _theta_rows(self, t):
+        """theta_r(t) of the unconditioned table, rad."""
+        k = self.row_of(t)
+        tau = np.asarray(t, float) - self._t0[k]
+        return self._theta_start[k] + self._v[k, 2] * tau + 0.5 * self._dv[k, 2] * tau**2
+
+    def _blend_v(self, j, t):
+        """v_r and its slope inside window j at t."""
+        a, c = self._win[j, 0], self._win[j, 1]
+        kl, kr = self._win[j, 2].astype(int), self._win[j, 3].astype(int)
+        w, dw = self._smoothstep((np.asarray(t, float) - a) / (c - a))
+        vl, vr = self._rows_v(kl, t), self._rows_v(kr, t)
+        v = vl + w[..., None] * (vr - vl)
+        slope = (
+            self._dv[kl]
+            + w[..., None] * (self._dv[kr] - self._dv[kl])
+            + (dw / (c - a))[..., None] * (vr - vl)
+        )
+        return v, slope
+
+    def _blend_turn(self, j, t):
+        """The heading change from window j's start to t inside it (exact: 6-point Gauss-Legendre
+        on a polynomial of degree at most 6), rad."""
+        a = self._win[j, 0]
+        t = np.asarray(t, float)
+        x, wts = np.polynomial.legendre.leggauss(6)
+        half = 0.5 * (t - a)
+        nodes = (a + half)[..., None] + half[..., None] * x
+        v, _ = self._blend_v(np.broadcast_to(np.asarray(j)[..., None], nodes.shape), nodes)
+        return half * (v[..., 2] @ wts)
 
     @property
     def uniformly_scaled(self) -> bool:
@@ -190,20 +296,59 @@ class Reference:
         """v_r(t) and its slope, shape (..., 3) each (``limit``: see :meth:`row_of`)."""
         k = self.row_of(t, limit)
         tau = np.asarray(t, float) - self._t0[k]
-        return self._v[k] + self._dv[k] * tau[..., None], self._dv[k]
+        v, dv = self._v[k] + self._dv[k] * tau[..., None], self._dv[k]
+        if self._win.size:
+            j = self._window_of(t)
+            inside = j >= 0
+            if np.any(inside):
+                v, dv = v.copy(), np.array(np.broadcast_to(dv, v.shape))
+                v[inside], dv[inside] = self._blend_v(j[inside], np.asarray(t, float)[inside])
+        return v, dv
 
     def theta(self, t):
         """theta_r(t), exact, rad."""
-        k = self.row_of(t)
-        tau = np.asarray(t, float) - self._t0[k]
-        return self._theta_start[k] + self._v[k, 2] * tau + 0.5 * self._dv[k, 2] * tau**2
+        th = self._theta_rows(t)
+        if self._win.size:
+            t = np.asarray(t, float)
+            j = self._window_of(t)
+            done = np.searchsorted(self._win[:, 1], t, side="right")  # windows ended by t
+            th = th + self._turn_before[done]
+            inside = j >= 0
+            if np.any(inside):
+                ji, ti = j[inside], t[inside]
+                th = np.array(th, dtype=float)
+                th[inside] = (
+                    self._theta_rows(self._win[ji, 0]) + self._turn_before[ji] + self._blend_turn(ji, ti)
+                )
+        return th
 
     def shape(self, t, limit="right"):
-        """eta_r(t) and eta_r_dot(t), shape (..., 2) each (``limit``: see :meth:`row_of`)."""
-        v, dv = self.velocity(t, limit)
+        """eta_r(t) and eta_r_dot(t), shape (..., 2) each (``limit``: see :meth:`row_of`).
+
+        Inside a blend window, the two rows' shapes (each row's (36) continued across the
+        boundary) mixed by the smoothstep w: (1 - w) eta_left + w eta_right, with its exact rate."""
+        eta, eta_dot = self._rows_shape(self.row_of(t, limit), t)
+        if self._win.size:
+            j = self._window_of(t)
+            inside = j >= 0
+            if np.any(inside):
+                ji, ti = j[inside], np.asarray(t, float)[inside]
+                a, c = self._win[ji, 0], self._win[ji, 1]
+                w, dw = self._smoothstep((ti - a) / (c - a))
+                el, edl = self._rows_shape(self._win[ji, 2].astype(int), ti)
+                er, edr = self._rows_shape(self._win[ji, 3].astype(int), ti)
+                eta, eta_dot = eta.copy(), eta_dot.copy()
+                eta[inside] = el + w[:, None] * (er - el)
+                eta_dot[inside] = edl + w[:, None] * (edr - edl) + (dw / (c - a))[:, None] * (er - el)
+        return eta, eta_dot
+
+    def _rows_shape(self, k, t):
+        """(36) with row k's v_r formula at t: eta_r and its rate, shape (..., 2) each."""
+        tau = np.asarray(t, float) - self._t0[k]
+        v, dv = self._v[k] + self._dv[k] * tau[..., None], self._dv[k]
         u, w = v[..., 0], v[..., 2]
         du, dw = dv[..., 0], dv[..., 2]
-        den = u * u + self._beta[self.row_of(t, limit)]
+        den = u * u + self._beta[k]
         L = self.link_length
         rho = L * (w * u / den)
         rho_dot = L * ((dw * u + w * du) / den - w * u * 2.0 * u * du / den**2)
@@ -244,6 +389,14 @@ class Reference:
         """The position change over each knot interval, by Gauss-Legendre quadrature, m."""
         a, b = knots[:-1], knots[1:]
         mid, half = 0.5 * (a + b), 0.5 * (b - a)
+        if self._win.size:  # v_r and theta_r where blends apply (knots hold the window edges)
+            nodes = mid[:, None] + half[:, None] * _GL_NODES[None, :]
+            v, _ = self.velocity(nodes)
+            th = self.theta(nodes)
+            c, s = np.cos(th), np.sin(th)
+            vx = c * v[..., 0] - s * v[..., 1]
+            vy = s * v[..., 0] + c * v[..., 1]
+            return half * (vx @ _GL_WEIGHTS), half * (vy @ _GL_WEIGHTS)
         # evaluate each sub-interval inside the row its midpoint falls in
         k = self.row_of(mid)
         nodes = mid[:, None] + half[:, None] * _GL_NODES[None, :]
@@ -294,7 +447,7 @@ class ReferenceStream:
             or np.any(np.diff(t) <= 0)
         ):
             raise ValueError("sample times must be increasing and continue after the previous ones")
-        bp = ref.breakpoints
+        bp = ref.knots
         knots = np.union1d(np.concatenate([[start], t]), bp[(bp > start) & (bp < t[-1])])
         dx, dy = ref._increments(knots)
         if first:
@@ -312,6 +465,35 @@ class ReferenceStream:
         return ReferenceSamples(
             t=t, g_r=g_r, v_r=vel, eta_r=eta, eta_r_dot=eta_dot, row=ref.row_of(t, self.limit)
         )
+
+
+def path_deviation(reference: Reference, unconditioned: Reference, duration: float, n: int = 20001) -> dict:
+    """How far a conditioned reference's frame g_r moves from the unconditioned one over a run.
+
+    Parameters
+    ----------
+    reference, unconditioned : Reference
+        The same table with and without blends.
+    duration : float
+        s of run time.
+    n : int
+        Uniform samples over the run; each blend window adds 64 more.
+
+    Returns
+    -------
+    dict
+        ``g_r_position_deviation_max_m`` (m) and ``g_r_heading_deviation_max_rad`` (rad).
+    """
+    t = np.linspace(0.0, duration, n)
+    win = reference._win
+    if win.size:
+        dense = np.concatenate([np.linspace(a, c, 64) for a, c in win[:, :2]])
+        t = np.union1d(t, dense[(dense >= 0.0) & (dense <= duration)])
+    a, b = reference.sample(t).g_r, unconditioned.sample(t).g_r
+    return {
+        "g_r_position_deviation_max_m": float(np.linalg.norm(a[:, :2] - b[:, :2], axis=1).max()),
+        "g_r_heading_deviation_max_rad": float(np.abs(a[:, 2] - b[:, 2]).max()),
+    }
 
 
 def visited_shapes(reference: Reference, duration: float, step: float = 0.25, decimals: int = 3):
@@ -345,4 +527,4 @@ def visited_shapes(reference: Reference, duration: float, step: float = 0.25, de
     return tt[idx], er[idx]
 
 
-__all__ = ["Reference", "ReferenceSamples", "ReferenceStream", "Segment", "visited_shapes"]
+__all__ = ["Reference", "ReferenceSamples", "ReferenceStream", "Segment", "path_deviation", "visited_shapes"]
