@@ -134,3 +134,23 @@ def test_blending_the_steps_lowers_the_paper_run_s_transients(tmp_path):
     assert peaks[1.0] < 0.6 * peaks[0.0], peaks
     assert 0.01 < cond["g_r_position_deviation_max_m"] < 0.3, cond
     assert cond["blend_s"] == 1.0 and cond["blend_order"] == "C2"
+
+
+def test_blends_across_a_change_of_time_scale_are_the_unscaled_blends_on_each_row_s_clock():
+    """Where s changes at a blended boundary, each side runs the unscaled blend on its own
+    clock: g_r, eta_r the same along the path, v_r and eta_r_dot divided by the side's s, so
+    the gains switched at the boundary match the reference on both sides."""
+    from test_time_scale import PAPER, PER_ROW
+
+    from snakectl.io.loading import load_scenario
+
+    a = load_scenario(PAPER, {"reference.blend_s": 1.0})
+    b = load_scenario(PAPER, {"reference.blend_s": 1.0, "time_scale": PER_ROW})
+    near = np.concatenate([x + np.linspace(-0.5, 0.5, 21) for x in BREAKS])
+    tau = np.unique(np.round(np.concatenate([np.linspace(0.0, 60.0, 2401), near]), 9))
+    sa, sb = a.reference().sample(tau), b.reference().sample(b.clock.run_time(tau))
+    s = np.asarray(PER_ROW)[sa.row][:, None]
+    np.testing.assert_allclose(sb.g_r, sa.g_r, atol=1e-9)
+    np.testing.assert_allclose(sb.v_r, sa.v_r / s, atol=1e-12)
+    np.testing.assert_allclose(sb.eta_r, sa.eta_r, atol=1e-10)
+    np.testing.assert_allclose(sb.eta_r_dot, sa.eta_r_dot / s, atol=1e-10)

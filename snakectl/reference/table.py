@@ -155,6 +155,7 @@ class Reference:
         self._v = np.array([s.v for s in segments], dtype=float)
         self._dv = np.array([s.dv_dt for s in segments], dtype=float)
         self._beta = np.array([self.beta if s.beta is None else s.beta for s in segments], dtype=float)
+        self._scale = np.array([s.scale for s in segments], dtype=float)
         # theta_r at each row start, exact
         dur = np.array([s.t1 - s.t0 for s in segments])
         dth = self._v[:, 2] * dur + 0.5 * self._dv[:, 2] * dur**2
@@ -235,30 +236,53 @@ class Reference:
         tau = np.asarray(t, float) - self._t0[k]
         return self._theta_start[k] + self._v[k, 2] * tau + 0.5 * self._dv[k, 2] * tau**2
 
+    def _blend_frame(self, j, t):
+        """Where t sits in window j, blended in the unscaled table's time: the smoothstep w and
+        dw/dt; the times t_l, t_r at which the left and right rows' formulas are read (each row's
+        clock continued across the boundary b) and the ratios r = s_row / s of the side t is on.
+
+        With one s on both sides this is the plain blend of the two rows' run-time formulas; where
+        s changes at b, each side runs the unscaled blend on its own clock, so that the gains the
+        controller switches at b match the reference on both sides."""
+        a = self._win[j, 0]
+        kl, kr = self._win[j, 2].astype(int), self._win[j, 3].astype(int)
+        b = self._t0[kr]
+        sl, sr = self._scale[kl], self._scale[kr]
+        t = np.asarray(t, float)
+        side = np.where(t < b, sl, sr)
+        hp = (b - a) / sl  # half-width in the unscaled table's time
+        delta = (t - b) / side
+        w, dw = self._smoothstep(0.5 + delta / (2.0 * hp))
+        return w, dw / (2.0 * hp * side), kl, kr, b + delta * sl, b + delta * sr, sl / side, sr / side
+
     def _blend_v(self, j, t):
         """v_r and its slope inside window j at t."""
-        a, c = self._win[j, 0], self._win[j, 1]
-        kl, kr = self._win[j, 2].astype(int), self._win[j, 3].astype(int)
-        w, dw = self._smoothstep((np.asarray(t, float) - a) / (c - a))
-        vl, vr = self._rows_v(kl, t), self._rows_v(kr, t)
+        w, dwdt, kl, kr, tl, tr, rl, rr = self._blend_frame(j, t)
+        vl, vr = rl[..., None] * self._rows_v(kl, tl), rr[..., None] * self._rows_v(kr, tr)
         v = vl + w[..., None] * (vr - vl)
         slope = (
-            self._dv[kl]
-            + w[..., None] * (self._dv[kr] - self._dv[kl])
-            + (dw / (c - a))[..., None] * (vr - vl)
+            (rl**2)[..., None] * self._dv[kl]
+            + w[..., None] * ((rr**2)[..., None] * self._dv[kr] - (rl**2)[..., None] * self._dv[kl])
+            + dwdt[..., None] * (vr - vl)
         )
         return v, slope
 
     def _blend_turn(self, j, t):
         """The heading change from window j's start to t inside it (exact: 6-point Gauss-Legendre
-        on a polynomial of degree at most 6), rad."""
+        on each side of the row boundary, on polynomials of degree at most 6), rad."""
+        j = np.asarray(j)
         a = self._win[j, 0]
+        b = self._t0[self._win[j, 3].astype(int)]
         t = np.asarray(t, float)
         x, wts = np.polynomial.legendre.leggauss(6)
-        half = 0.5 * (t - a)
-        nodes = (a + half)[..., None] + half[..., None] * x
-        v, _ = self._blend_v(np.broadcast_to(np.asarray(j)[..., None], nodes.shape), nodes)
-        return half * (v[..., 2] @ wts)
+
+        def integral(lo, hi):
+            half = 0.5 * (hi - lo)
+            nodes = (lo + half)[..., None] + half[..., None] * x
+            v, _ = self._blend_v(np.broadcast_to(j[..., None], nodes.shape), nodes)
+            return half * (v[..., 2] @ wts)
+
+        return integral(a, np.minimum(t, b)) + integral(b + 0.0 * t, np.maximum(t, b))
 
     @property
     def uniformly_scaled(self) -> bool:
@@ -333,13 +357,16 @@ class Reference:
             inside = j >= 0
             if np.any(inside):
                 ji, ti = j[inside], np.asarray(t, float)[inside]
-                a, c = self._win[ji, 0], self._win[ji, 1]
-                w, dw = self._smoothstep((ti - a) / (c - a))
-                el, edl = self._rows_shape(self._win[ji, 2].astype(int), ti)
-                er, edr = self._rows_shape(self._win[ji, 3].astype(int), ti)
+                w, dwdt, kl, kr, tl, tr, rl, rr = self._blend_frame(ji, ti)
+                el, edl = self._rows_shape(kl, tl)
+                er, edr = self._rows_shape(kr, tr)
                 eta, eta_dot = eta.copy(), eta_dot.copy()
                 eta[inside] = el + w[:, None] * (er - el)
-                eta_dot[inside] = edl + w[:, None] * (edr - edl) + (dw / (c - a))[:, None] * (er - el)
+                eta_dot[inside] = (
+                    rl[:, None] * edl
+                    + w[:, None] * (rr[:, None] * edr - rl[:, None] * edl)
+                    + dwdt[:, None] * (er - el)
+                )
         return eta, eta_dot
 
     def _rows_shape(self, k, t):
