@@ -81,3 +81,25 @@ def test_fastest_refuses_a_plant_without_slip_and_a_bad_ladder(tmp_path: Path):
     assert_exit(r, 2)
     assert "--ladder" in r.stderr, shown(r)
     assert not (tmp_path / "runs").exists()
+
+
+def test_each_row_s_trial_runs_through_the_blend_into_the_next_row(monkeypatch):
+    """With reference.blend_s, the window around a row's end belongs to both rows: the trial that
+    decides a row runs to the end of that window (its exit is paid there), capped at the run's end."""
+    import snakectl.io.run as run_module
+    from snakectl.study.fastest import search_fastest
+
+    ends = []
+
+    class _Outcome:
+        summary = {"completed": True, "metrics": {"slip": {"worst_wheel_lateral_rms_pct": 0.0}}}
+
+    def fake_run(scen, out, artifacts="all"):
+        ends.append(scen.spec.duration)
+        return _Outcome()
+
+    monkeypatch.setattr(run_module, "run_scenario", fake_run)
+    paper = Path(__file__).resolve().parents[1] / "scenarios" / "paper_section5_mujoco_slow.yaml"
+    sched = search_fastest(paper, {"reference.blend_s": 1.0}, ladder=(1.0,))
+    assert sched.feasible and sched.factors == [1.0] * 9
+    assert ends == [5.5, 13.5, 21.5, 28.5, 37.5, 45.5, 51.5, 55.5, 60.0]

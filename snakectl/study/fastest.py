@@ -6,7 +6,8 @@ a ladder of candidates at which the run up to the end of that row still meets th
 completes, no wheel lifts off at any physics step, the worst wheel's lateral slip RMS stays under
 a bound (in % of the speed RMS, as ``metrics.slip`` reports it), and, if given, the friction use
 stays under a budget. Rows are decided in order, because a row inherits the state the rows
-before it leave (the transient after a step of v_r is paid in the row that follows it); within
+before it leave (the transient after a step of v_r is paid in the row that follows it; with
+``reference.blend_s``, a row's trial runs on through the blend into the next row); within
 a row the ladder is bisected, which assumes that a slower row is not worse than a faster one
 (true of the rows measured; a row where it fails is found too slow, never too fast, since every
 accepted prefix was run).
@@ -184,6 +185,7 @@ def search_fastest(
     overrides = dict(overrides or {})
     base = load_scenario(path, overrides)
     duration = base.spec.duration
+    blend = base.spec.reference.blend_s
     table = [
         {"t0": r.t0, "t1": r.t1, "v": list(r.v), "dv_dt": list(r.dv_dt)}
         for r in base.spec.reference.rows
@@ -198,7 +200,9 @@ def search_fastest(
 
         def attempt(i: int, s: float) -> Trial:
             factors = [*chosen, s] + [s] * (n - i - 1)
-            end = min(duration, table[i]["t1"])
+            # a blended boundary's window belongs to both rows: the row's trial runs through the
+            # whole window into the next row (at the row's own s), so its exit is paid for here
+            end = min(duration, table[i]["t1"] + 0.5 * blend)
             scen = load_scenario(
                 path,
                 {
