@@ -173,15 +173,20 @@ def test_artifacts_failed_records_only_a_run_that_did_not_complete(tmp_path):
     )
 
 
-@pytest.mark.parametrize(
+#: The three loops a run can take: the continuous RK4 loop, the compiled zero-order hold, and
+#: the Python zero-order hold (which a perturbation channel selects).
+EVERY_LOOP = pytest.mark.parametrize(
     "overrides",
     [
         {"control_mode": "continuous"},
         {"control_mode": "zoh"},
-        {"control_mode": "zoh", "perturbations": {"sensor_noise": {"std": {"x": 1e-3}}}},  # Python loop
+        {"control_mode": "zoh", "perturbations": {"sensor_noise": {"std": {"x": 1e-3}}}},
     ],
     ids=["continuous", "zoh_compiled", "zoh_python"],
 )
+
+
+@EVERY_LOOP
 def test_a_signal_whose_exception_was_swallowed_still_stops_the_loop(overrides):
     """A stop signal whose handler ran inside a C library's call into Python can have its
     exception cleared there: the handler noted it, nothing was raised. The loops look at what
@@ -205,15 +210,7 @@ def test_a_signal_whose_exception_was_swallowed_still_stops_the_loop(overrides):
     assert 0.25 * 20.0 < result.t[-1] < 20.0
 
 
-@pytest.mark.parametrize(
-    "overrides",
-    [
-        {"control_mode": "continuous"},
-        {"control_mode": "zoh"},
-        {"control_mode": "zoh", "perturbations": {"sensor_noise": {"std": {"x": 1e-3}}}},  # Python loop
-    ],
-    ids=["continuous", "zoh_compiled", "zoh_python"],
-)
+@EVERY_LOOP
 def test_a_signal_rewrapped_as_another_exception_stops_the_loop_as_interrupted(overrides):
     """A library that turns the signal's KeyboardInterrupt into an error of its own (a callback's
     exception re-raised as RuntimeError) still interrupted the run: the loop stops as
