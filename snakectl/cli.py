@@ -381,6 +381,8 @@ def _cmd_fastest(args) -> int:
     criteria = Criteria(args.slip, args.friction_budget)
 
     def progress(trial) -> None:
+        if args.progress == "none":
+            return
         state = "ok" if trial.ok else trial.verdict
         print(
             f"{name}: row {trial.row} at s = {trial.factors[trial.row]:g}: {state}",
@@ -388,9 +390,24 @@ def _cmd_fastest(args) -> int:
             flush=True,
         )
 
-    sched = search_fastest(
-        args.scenario, _overrides(args), criteria, ladder, head=args.head, progress=progress
-    )
+    runs = []
+    n0 = len(signals.received())
+    try:
+        sched = search_fastest(
+            args.scenario,
+            _overrides(args),
+            criteria,
+            ladder,
+            head=args.head,
+            progress=lambda trial: (runs.append(trial), progress(trial)),
+        )
+    except KeyboardInterrupt:
+        got = signals.received()[n0:] or (2,)
+        print(
+            f"{name}: {signals.name(got[0])} during the search, after {len(runs)} runs; nothing written.",
+            file=sys.stderr,
+        )
+        return signals.exit_status(got[0])
     print(
         f"{'row':>3}  {'paper time, s':>15}  {'s':>5}  {'run time, s':>11}  {'share':>6}  "
         f"{'slip %':>7}  {'friction':>8}"
@@ -895,6 +912,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--head", type=float, default=0.0, help="paper seconds split off each row start (default 0)"
     )
     f.add_argument("--out", help="the scenario file to write (default runs/NAME_fast.yaml)")
+    f.add_argument(
+        "--progress",
+        choices=("bar", "lines", "none"),
+        default="lines",
+        help="a line per run of the search on stderr (default; bar is the same), or none",
+    )
     f.add_argument("--plant", metavar="TYPE", help=argparse.SUPPRESS)
     _add_common(f)
     f.set_defaults(func=_cmd_fastest)

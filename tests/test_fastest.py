@@ -103,3 +103,23 @@ def test_each_row_s_trial_runs_through_the_blend_into_the_next_row(monkeypatch):
     sched = search_fastest(paper, {"reference.blend_s": 1.0}, ladder=(1.0,))
     assert sched.feasible and sched.factors == [1.0] * 9
     assert ends == [5.5, 13.5, 21.5, 28.5, 37.5, 45.5, 51.5, 55.5, 60.0]
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_the_search_writes_nothing_and_says_so(tmp_path: Path):
+    from hostile_cli import run_and_signal
+
+    data = mujoco_base()
+    data["duration"] = 1.0
+    data["reference"]["table"] = [
+        {"t0": 0.0, "t1": 0.5, "v": [0.0, 0.0, 0.0]},
+        {"t0": 0.5, "t1": 1.0, "v": [0.6, 0.0, 0.0]},
+    ]
+    path = write(tmp_path, data)
+    r = run_and_signal(tmp_path, ["fastest", str(path), "--out", "fast.yaml"], [("row 0 at s = 8: ok", 2)])
+    out = f"exit {r.returncode}\n{r.stdout}\n{r.stderr}"
+    assert r.sent == ["row 0 at s = 8: ok"], out
+    assert r.returncode == 130, out
+    assert "Traceback" not in r.stdout + r.stderr, out
+    assert "SIGINT during the search" in r.stderr and "nothing written" in r.stderr, out
+    assert not (tmp_path / "fast.yaml").exists()
