@@ -37,6 +37,7 @@ import hashlib
 import importlib
 import importlib.util
 import itertools
+import shlex
 import sys
 import traceback
 from importlib import metadata
@@ -352,7 +353,7 @@ def _cmd_fastest(args) -> int:
             str(scen.path),
             "plant",
             f"snakectl fastest measures slip, and the {scen.spec.plant.type} plant keeps no slip log.",
-            "use a MuJoCo scenario (or add --plant mujoco).",
+            "use a MuJoCo scenario, e.g. scenarios/paper_section5_mujoco_slow.yaml.",
         )
     try:
         ladder = sorted({float(x) for x in args.ladder.split(",")})
@@ -365,18 +366,43 @@ def _cmd_fastest(args) -> int:
             f"{args.ladder!r} is not a comma-separated list of slow-downs between 1 and 1000.",
             "give e.g. --ladder 1,2,4,8,16,32.",
         )
-    if not args.slip > 0.0 or (args.friction_budget is not None and not args.friction_budget > 0.0):
+    if not args.slip > 0.0:
         raise ScenarioError(
-            "--slip",
-            None,
-            "the slip bound and the friction budget must be positive.",
-            "give e.g. --slip 0.5.",
+            "--slip", None, f"the slip bound must be positive (got {args.slip:g}).", "give e.g. --slip 0.5."
         )
-    name = f"{scen.spec.name}_fast"
+    if args.friction_budget is not None and not args.friction_budget > 0.0:
+        raise ScenarioError(
+            "--friction-budget",
+            None,
+            f"the friction budget must be positive (got {args.friction_budget:g}; 1 is the friction cone).",
+            "give e.g. --friction-budget 0.9, or leave it out.",
+        )
+    blend = scen.spec.reference.blend_s
+    if args.head < 0.0 or (args.head > 0.0 and blend > args.head + 1e-12):
+        raise ScenarioError(
+            "--head",
+            None,
+            f"--head {args.head:g} s: "
+            + (
+                "the head split off each row cannot be negative."
+                if args.head < 0.0
+                else f"the heads would be shorter than the scenario's reference.blend_s = {blend:g} s, and "
+                "two blends would overlap in each."
+            ),
+            f"give --head 0 (no split) or at least {max(blend, 0.0):g} s.",
+        )
+    name = scen.spec.name if scen.spec.name.endswith("_fast") else f"{scen.spec.name}_fast"
     out = Path(args.out or f"runs/{name}.yaml")
     if out.is_dir():
         raise ScenarioError(
             str(out), None, "--out is a folder; it names the scenario file to write.", "give a .yaml path."
+        )
+    if out.exists() and out.resolve() == Path(args.scenario).resolve():
+        raise ScenarioError(
+            str(out),
+            None,
+            "--out is the scenario being searched; writing it would replace it.",
+            "give another path.",
         )
     criteria = Criteria(args.slip, args.friction_budget)
 
@@ -410,7 +436,7 @@ def _cmd_fastest(args) -> int:
         return signals.exit_status(got[0])
     print(
         f"{'row':>3}  {'paper time, s':>15}  {'s':>5}  {'run time, s':>11}  {'share':>6}  "
-        f"{'slip %':>7}  {'friction':>8}"
+        f"{'slip %*':>7}  {'friction':>8}"
     )
     for r in sched.rows_report():
         slip = "-" if r["lateral_slip_pct"] is None else f"{r['lateral_slip_pct']:.3f}"
@@ -420,6 +446,10 @@ def _cmd_fastest(args) -> int:
             f"{r['run_time_s']:>11.1f}  {r['share_pct']:>5.1f}%  {slip:>7}  {use:>8}"
         )
     print(f"total {sched.run_time_s:.1f} s simulated, {len(sched.trials)} runs")
+    print(
+        "* the worst wheel's lateral slip RMS in the row, in % of the whole run's speed RMS "
+        "(metrics.windows[i].slip); the search holds each run up to a row's end to the bound."
+    )
     if not sched.feasible:
         print(
             f"{name}: row {sched.stuck_row} meets the criteria at no slow-down of the ladder (up to "
@@ -427,9 +457,20 @@ def _cmd_fastest(args) -> int:
             file=sys.stderr,
         )
         return EXIT_RUN_STOPPED
+    replaced = out.exists()
+    words = ["snakectl", "fastest", str(args.scenario), "--slip", f"{args.slip:g}", "--ladder", args.ladder]
+    if args.friction_budget is not None:
+        words += ["--friction-budget", f"{args.friction_budget:g}"]
+    if args.head:
+        words += ["--head", f"{args.head:g}"]
+    for item in args.set or []:
+        words += ["--set", item]
+    command = " ".join(shlex.quote(w) for w in words)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(scenario_text(scen.text, sched, name, criteria))
-    print(out)
+    out.write_text(
+        scenario_text(scen.text, sched, name, criteria, source=str(args.scenario), command=command)
+    )
+    print(f"wrote {out}" + (" (replacing the file that was there)" if replaced else ""))
     return EXIT_OK
 
 
@@ -916,7 +957,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--progress",
         choices=("bar", "lines", "none"),
         default="lines",
-        help="a line per run of the search on stderr (default; bar is the same), or none",
+        help="a line per run of the search on stderr (lines, the default, and bar), or none",
     )
     f.add_argument("--plant", metavar="TYPE", help=argparse.SUPPRESS)
     _add_common(f)

@@ -62,7 +62,12 @@ def test_fastest_writes_a_schedule_that_holds_its_own_bounds(tmp_path: Path):
     r = cli(tmp_path, "fastest", str(path), "--ladder", "1,4,16", "--out", "fast.yaml")
     assert_exit(r, 0)
     fast = tmp_path / "fast.yaml"
-    spec = yaml.safe_load(fast.read_text())
+    text = fast.read_text()
+    assert "&id" not in text and "*id" not in text  # repeated values written out, no YAML anchors
+    assert "# Written by snakectl fastest from" in text and "snakectl fastest " in text  # the command
+    assert "wrote fast.yaml" in r.stdout, shown(r)
+    spec = yaml.safe_load(text)
+    assert spec["name"] == "hostile_base_fast"
     assert len(spec["time_scale"]) == 2 and set(spec["time_scale"]) <= {1.0, 4.0, 16.0}, spec["time_scale"]
     assert "total" in r.stdout and "share" in r.stdout, shown(r)
     scen = load_scenario(fast)
@@ -80,6 +85,18 @@ def test_fastest_refuses_a_plant_without_slip_and_a_bad_ladder(tmp_path: Path):
     r = cli(tmp_path, "fastest", str(path), "--ladder", "0.5,2")
     assert_exit(r, 2)
     assert "--ladder" in r.stderr, shown(r)
+    r = cli(tmp_path, "fastest", str(path), "--friction-budget", "0")
+    assert_exit(r, 2)
+    assert "error in --friction-budget" in r.stderr, shown(r)
+    r = cli(tmp_path, "fastest", str(path), "--head", "-1")
+    assert_exit(r, 2)
+    assert "error in --head" in r.stderr, shown(r)
+    r = cli(tmp_path, "fastest", str(path), "--head", "0.1", "--set", "reference.blend_s=0.2")
+    assert_exit(r, 2)
+    assert "blend_s" in r.stderr and "--head" in r.stderr, shown(r)
+    r = cli(tmp_path, "fastest", str(path), "--out", str(path))
+    assert_exit(r, 2)
+    assert "would replace it" in r.stderr, shown(r)
     assert not (tmp_path / "runs").exists()
 
 

@@ -125,3 +125,21 @@ def test_per_row_time_scale_needs_a_controller_that_can_rescale_its_time():
     assert load_scenario(undulation, {**table, "time_scale": [2.0, 2.0]}).duration == 120.0
     with pytest.raises(ScenarioError, match="rescale_time"):
         load_scenario(undulation, {**table, "time_scale": [1.0, 2.0]})
+
+
+@pytest.mark.parametrize(
+    ("value", "key", "says"),
+    [
+        ([1.0, -2.0], "time_scale[1]", "greater than or equal to 1 (got -2"),
+        ([1.0, 2000.0], "time_scale[1]", "less than or equal to 1000 (got 2000"),
+        (0.0, "time_scale", "greater than or equal to 1 (got 0"),
+    ],
+)
+def test_a_bad_time_scale_entry_is_named_with_its_bound(value, key, says):
+    """A bad factor of a list is reported at its index with the bound, not as the other member of
+    the number-or-list union."""
+    from snakectl.io.errors import ScenarioError
+
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(PAPER, {"time_scale": value})
+    assert f"key '{key}'" in info.value.message and says in info.value.message, info.value.message

@@ -80,7 +80,15 @@ def format_validation(path: str, err: ValidationError, data: dict | None = None)
     from snakectl.io.schema import DEFAULT_TYPES, UNION_PATHS, key_of, model_at
 
     errors = err.errors()
-    errors.sort(key=lambda e: {"extra_forbidden": 0, "missing": 2}.get(e["type"], 1))
+
+    def branch(e) -> int:
+        # a number-or-list key (time_scale): report the member the value was meant for, not the
+        # other member's complaint that it is not a list (or not a number)
+        union = any(isinstance(p, str) and p.startswith(("constrained-", "list[")) for p in e["loc"])
+        other = e["type"] == "list_type" or (e["type"] == "float_type" and isinstance(e.get("input"), list))
+        return 1 if union and other else 0
+
+    errors.sort(key=lambda e: ({"extra_forbidden": 0, "missing": 2}.get(e["type"], 1), branch(e)))
     first = errors[0]
     key = key_of(first["loc"]) or None
     typ = first["type"]

@@ -284,8 +284,8 @@ def key_of(loc) -> str:
         if tag_kind is not None and p in registry.types(tag_kind):
             tag_kind = None
             continue  # the tag pydantic inserts after a union key
-        if "[" in str(p) or "'" in str(p):
-            continue  # a validator's tag, not a key
+        if "[" in str(p) or "'" in str(p) or str(p).startswith("constrained-"):
+            continue  # a validator's or a union member's tag, not a key
         parts.append(("." if parts else "") + str(p))
         path.append(str(p))
         tag_kind = UNION_PATHS.get(tuple(path))

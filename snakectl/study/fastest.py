@@ -24,6 +24,8 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
 #: The slow-downs tried, fastest first.
 DEFAULT_LADDER = (1.0, 2.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0)
 
@@ -245,35 +247,64 @@ def search_fastest(
     return Schedule(table, chosen, stuck is None, stuck, trials, final)
 
 
-def scenario_text(source_text: str, schedule: Schedule, name: str, criteria: Criteria) -> str:
-    """The scenario file of a schedule: the source scenario with its table and ``time_scale``
-    replaced and an ``expect:`` block holding the criteria (YAML text)."""
-    import yaml
+class _NoAliases(yaml.SafeDumper):
+    """A YAML dumper that writes repeated values out (no ``&id001`` anchors)."""
 
+    def ignore_aliases(self, data) -> bool:
+        return True
+
+
+def scenario_text(
+    source_text: str,
+    schedule: Schedule,
+    name: str,
+    criteria: Criteria,
+    source: str | None = None,
+    command: str | None = None,
+) -> str:
+    """The scenario file of a schedule: the source scenario with its table and ``time_scale``
+    replaced and an ``expect:`` block holding the criteria and the simulated time, headed by a
+    comment with the command and the table of where the time goes (YAML text)."""
     data = yaml.safe_load(source_text)
-    source = data.get("name", "the scenario")
+    src = data.get("name", "the scenario")
     data["name"] = name
+    budget = "" if criteria.friction_budget is None else f", friction use <= {criteria.friction_budget:g}"
     data["description"] = (
-        f"The reference of {source} with one slow-down per row, found by snakectl fastest (worst wheel's "
-        f"lateral slip RMS < {criteria.slip_pct:g} %, no lift-off): {schedule.run_time_s:.0f} s simulated."
+        f"The reference of {src} with one slow-down per row, found by snakectl fastest (worst wheel's "
+        f"lateral slip RMS < {criteria.slip_pct:g} %, no lift-off{budget}): "
+        f"{schedule.run_time_s:.0f} s simulated."
     )
     data.setdefault("reference", {})["table"] = schedule.table
     data["reference"].pop("generator", None)
     data["time_scale"] = schedule.factors
     expect = [
         {"metric": "completed", "equals": True},
+        {
+            "metric": "duration_s",
+            "max": round(schedule.run_time_s + 1e-6, 6),
+            "note": "the schedule's simulated time (+ 1 us for the rounding of the control grid)",
+        },
         {"metric": "slip.worst_wheel_lateral_rms_pct", "max": criteria.slip_pct},
         {"metric": "slip.liftoff_fraction_max", "max": 0.0},
     ]
     if criteria.friction_budget is not None:
         expect.append({"metric": "slip.friction_use_max", "max": criteria.friction_budget})
     data["expect"] = expect
-    head = (
-        f"# Written by snakectl fastest: the reference of {source} with one slow-down per row,\n"
-        f"# {schedule.run_time_s:.0f} s of simulated time; the rows and where the time goes are in the\n"
-        "# table snakectl fastest printed.\n"
-    )
-    return head + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
+    lines = [f"# Written by snakectl fastest from {source or src}: one slow-down per row of its reference,"]
+    lines.append(f"# {schedule.run_time_s:.0f} s of simulated time.")
+    if command:
+        lines.append(f"#   {command}")
+    lines.append("# row  paper time, s    s   run time, s  share  slip %*  friction use")
+    for r in schedule.rows_report():
+        slip = "-" if r["lateral_slip_pct"] is None else f"{r['lateral_slip_pct']:.3f}"
+        use = "-" if r["friction_use_max"] is None else f"{r['friction_use_max']:.2f}"
+        lines.append(
+            f"# {r['row']:>3}  {r['paper_t0_s']:>6g} - {r['paper_t1_s']:<6g} {r['time_scale']:>4g}  "
+            f"{r['run_time_s']:>10.1f}  {r['share_pct']:>4.1f}%  {slip:>7}  {use:>8}"
+        )
+    lines.append("# * worst wheel's lateral slip RMS in the row, % of the whole run's speed RMS.")
+    body = yaml.dump(data, Dumper=_NoAliases, sort_keys=False, default_flow_style=None, width=100)
+    return "\n".join(lines) + "\n" + body
 
 
 __all__ = [
