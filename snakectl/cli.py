@@ -52,6 +52,7 @@ import yaml
 
 from snakectl.core import registry
 from snakectl.io.errors import RunWriteError, ScenarioError
+from snakectl.study.fastest import DEFAULT_LADDER
 
 EXIT_OK = 0
 EXIT_RUN_STOPPED = 1
@@ -406,7 +407,10 @@ def _cmd_fastest(args) -> int:
         )
     criteria = Criteria(args.slip, args.friction_budget)
 
+    runs = []
+
     def progress(trial) -> None:
+        runs.append(trial)
         if args.progress == "none":
             return
         state = "ok" if trial.ok else trial.verdict
@@ -416,7 +420,6 @@ def _cmd_fastest(args) -> int:
             flush=True,
         )
 
-    runs = []
     n0 = len(signals.received())
     try:
         sched = search_fastest(
@@ -425,7 +428,7 @@ def _cmd_fastest(args) -> int:
             criteria,
             ladder,
             head=args.head,
-            progress=lambda trial: (runs.append(trial), progress(trial)),
+            progress=progress,
         )
     except KeyboardInterrupt:
         got = signals.received()[n0:] or (2,)
@@ -434,21 +437,11 @@ def _cmd_fastest(args) -> int:
             file=sys.stderr,
         )
         return signals.exit_status(got[0])
+    for line in sched.table_lines():
+        print(line)
     print(
-        f"{'row':>3}  {'paper time, s':>15}  {'s':>5}  {'run time, s':>11}  {'share':>6}  "
-        f"{'slip %*':>7}  {'friction':>8}"
-    )
-    for r in sched.rows_report():
-        slip = "-" if r["lateral_slip_pct"] is None else f"{r['lateral_slip_pct']:.3f}"
-        use = "-" if r["friction_use_max"] is None else f"{r['friction_use_max']:.2f}"
-        print(
-            f"{r['row']:>3}  {r['paper_t0_s']:>6g} - {r['paper_t1_s']:<6g}  {r['time_scale']:>5g}  "
-            f"{r['run_time_s']:>11.1f}  {r['share_pct']:>5.1f}%  {slip:>7}  {use:>8}"
-        )
-    print(f"total {sched.run_time_s:.1f} s simulated, {len(sched.trials)} runs")
-    print(
-        "* the worst wheel's lateral slip RMS in the row, in % of the whole run's speed RMS "
-        "(metrics.windows[i].slip); the search holds each run up to a row's end to the bound."
+        f"total {sched.run_time_s:.1f} s simulated, {len(sched.trials)} runs (each run up to a row's end "
+        "was held to the bound)"
     )
     if not sched.feasible:
         print(
@@ -944,10 +937,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument(
         "--friction-budget", type=float, help="bound on the friction use (1 = the cone); default none"
     )
+    ladder = ",".join(f"{s:g}" for s in DEFAULT_LADDER)
     f.add_argument(
-        "--ladder",
-        default="1,2,4,6,8,12,16,24,32",
-        help="candidate slow-downs, comma-separated (default 1,...,32)",
+        "--ladder", default=ladder, help=f"candidate slow-downs, comma-separated (default {ladder})"
     )
     f.add_argument(
         "--head", type=float, default=0.0, help="paper seconds split off each row start (default 0)"

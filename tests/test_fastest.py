@@ -14,6 +14,17 @@ from snakectl.study.fastest import Criteria, split_heads
 from hostile import mujoco_base, write
 
 
+def _short_mujoco(tmp_path: Path) -> Path:
+    """A 1 s MuJoCo scenario: at rest, then a step of v_r to 0.6 m/s at t = 0.5 s."""
+    data = mujoco_base()
+    data["duration"] = 1.0
+    data["reference"]["table"] = [
+        {"t0": 0.0, "t1": 0.5, "v": [0.0, 0.0, 0.0]},
+        {"t0": 0.5, "t1": 1.0, "v": [0.6, 0.0, 0.0]},
+    ]
+    return write(tmp_path, data)
+
+
 def _summary(completed=True, lat=0.1, lift=0.0, use=0.5):
     slip = {"worst_wheel_lateral_rms_pct": lat, "liftoff_fraction_max": lift, "friction_use_max": use}
     return {
@@ -52,13 +63,7 @@ def test_fastest_writes_a_schedule_that_holds_its_own_bounds(tmp_path: Path):
     """A short MuJoCo scenario whose second row starts with a step of v_r: the search picks a
     slow-down per row from the ladder, writes a scenario with them, and that scenario, run by
     `snakectl check`, meets the bounds it declares."""
-    data = mujoco_base()
-    data["duration"] = 1.0
-    data["reference"]["table"] = [
-        {"t0": 0.0, "t1": 0.5, "v": [0.0, 0.0, 0.0]},
-        {"t0": 0.5, "t1": 1.0, "v": [0.6, 0.0, 0.0]},
-    ]
-    path = write(tmp_path, data)
+    path = _short_mujoco(tmp_path)
     r = cli(tmp_path, "fastest", str(path), "--ladder", "1,4,16", "--out", "fast.yaml")
     assert_exit(r, 0)
     fast = tmp_path / "fast.yaml"
@@ -76,27 +81,23 @@ def test_fastest_writes_a_schedule_that_holds_its_own_bounds(tmp_path: Path):
     assert_exit(check, 0)
 
 
+#: Each refused use of fastest (the scenario's path is SCENARIO) and what its error says.
+REFUSALS = [
+    (["--plant", "kinematic"], ["slip log"]),
+    (["--ladder", "0.5,2"], ["--ladder"]),
+    (["--friction-budget", "0"], ["error in --friction-budget"]),
+    (["--head", "-1"], ["error in --head"]),
+    (["--head", "0.1", "--set", "reference.blend_s=0.2"], ["blend_s", "--head"]),
+    (["--out", "SCENARIO"], ["would replace it"]),
+]
+
+
 def test_fastest_refuses_a_plant_without_slip_and_a_bad_ladder(tmp_path: Path):
-    data = mujoco_base()
-    path = write(tmp_path, data)
-    r = cli(tmp_path, "fastest", str(path), "--plant", "kinematic")
-    assert_exit(r, 2)
-    assert "slip log" in r.stderr, shown(r)
-    r = cli(tmp_path, "fastest", str(path), "--ladder", "0.5,2")
-    assert_exit(r, 2)
-    assert "--ladder" in r.stderr, shown(r)
-    r = cli(tmp_path, "fastest", str(path), "--friction-budget", "0")
-    assert_exit(r, 2)
-    assert "error in --friction-budget" in r.stderr, shown(r)
-    r = cli(tmp_path, "fastest", str(path), "--head", "-1")
-    assert_exit(r, 2)
-    assert "error in --head" in r.stderr, shown(r)
-    r = cli(tmp_path, "fastest", str(path), "--head", "0.1", "--set", "reference.blend_s=0.2")
-    assert_exit(r, 2)
-    assert "blend_s" in r.stderr and "--head" in r.stderr, shown(r)
-    r = cli(tmp_path, "fastest", str(path), "--out", str(path))
-    assert_exit(r, 2)
-    assert "would replace it" in r.stderr, shown(r)
+    path = write(tmp_path, mujoco_base())
+    for extra, says in REFUSALS:
+        r = cli(tmp_path, "fastest", str(path), *[str(path) if a == "SCENARIO" else a for a in extra])
+        assert_exit(r, 2)
+        assert all(s in r.stderr for s in says), shown(r)
     assert not (tmp_path / "runs").exists()
 
 
@@ -126,13 +127,7 @@ def test_each_row_s_trial_runs_through_the_blend_into_the_next_row(monkeypatch):
 def test_ctrl_c_during_the_search_writes_nothing_and_says_so(tmp_path: Path):
     from hostile_cli import run_and_signal
 
-    data = mujoco_base()
-    data["duration"] = 1.0
-    data["reference"]["table"] = [
-        {"t0": 0.0, "t1": 0.5, "v": [0.0, 0.0, 0.0]},
-        {"t0": 0.5, "t1": 1.0, "v": [0.6, 0.0, 0.0]},
-    ]
-    path = write(tmp_path, data)
+    path = _short_mujoco(tmp_path)
     r = run_and_signal(tmp_path, ["fastest", str(path), "--out", "fast.yaml"], [("row 0 at s = 8: ok", 2)])
     out = f"exit {r.returncode}\n{r.stdout}\n{r.stderr}"
     assert r.sent == ["row 0 at s = 8: ok"], out

@@ -77,23 +77,13 @@ class ReferenceSpecBase(Spec):
         """
         rows = self.rows
         scales = row_scales(time_scale, len(rows))
-        uniform = len(set(scales)) == 1
-        segs, t = [], 0.0
-        for row, s in zip(rows, scales, strict=True):
+        clock = RunClock([(row.t0, row.t1) for row in rows], scales)
+        segs = []
+        for k, (row, s) in enumerate(zip(rows, scales, strict=True)):
             # a uniform slow-down keeps the products row.t0 x s (the numbers of a scalar s)
-            t0 = row.t0 * s if uniform else t
-            t1 = row.t1 * s if uniform else t + (row.t1 - row.t0) * s
-            segs.append(
-                Segment(
-                    t0,
-                    t1,
-                    tuple(v / s for v in row.v),
-                    tuple(a / s**2 for a in row.dv_dt),
-                    beta=None if uniform else self.beta / s**2,
-                    scale=s,
-                )
-            )
-            t = t1
+            t0, t1 = (row.t0 * s, row.t1 * s) if clock.uniform else clock.t_knots[k : k + 2]
+            v, dv = tuple(x / s for x in row.v), tuple(a / s**2 for a in row.dv_dt)
+            segs.append(Segment(float(t0), float(t1), v, dv, beta=self.beta / s**2, scale=s))
         blends = None
         if self.blend_s > 0.0:
             h = 0.5 * self.blend_s

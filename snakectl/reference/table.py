@@ -282,7 +282,8 @@ class Reference:
             v, _ = self._blend_v(np.broadcast_to(j[..., None], nodes.shape), nodes)
             return half * (v[..., 2] @ wts)
 
-        return integral(a, np.minimum(t, b)) + integral(b + 0.0 * t, np.maximum(t, b))
+        b = np.broadcast_to(b, t.shape)  # the heading's rate steps at b when s does: one rule each side
+        return integral(a, np.minimum(t, b)) + integral(b, np.maximum(t, b))
 
     @property
     def uniformly_scaled(self) -> bool:

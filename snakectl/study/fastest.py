@@ -134,6 +134,25 @@ class Schedule:
             )
         return out
 
+    def table_lines(self) -> list[str]:
+        """Where the time goes, row by row, as text: a header, a line per row, the footnote."""
+        lines = [
+            f"{'row':>3}  {'paper time, s':>15}  {'s':>5}  {'run time, s':>11}  {'share':>6}  "
+            f"{'slip %*':>7}  {'friction':>8}"
+        ]
+        for r in self.rows_report():
+            slip = "-" if r["lateral_slip_pct"] is None else f"{r['lateral_slip_pct']:.3f}"
+            use = "-" if r["friction_use_max"] is None else f"{r['friction_use_max']:.2f}"
+            lines.append(
+                f"{r['row']:>3}  {r['paper_t0_s']:>6g} - {r['paper_t1_s']:<6g}  {r['time_scale']:>5g}  "
+                f"{r['run_time_s']:>11.1f}  {r['share_pct']:>5.1f}%  {slip:>7}  {use:>8}"
+            )
+        lines.append(
+            "* the worst wheel's lateral slip RMS in the row, in % of the whole run's speed RMS "
+            "(metrics.windows[i].slip)."
+        )
+        return lines
+
 
 def split_heads(table: list[dict], head: float) -> list[dict]:
     """Each row after the first, longer than ``head`` s, cut into [t0, t0 + head) and the rest
@@ -294,15 +313,7 @@ def scenario_text(
     lines.append(f"# {schedule.run_time_s:.0f} s of simulated time.")
     if command:
         lines.append(f"#   {command}")
-    lines.append("# row  paper time, s    s   run time, s  share  slip %*  friction use")
-    for r in schedule.rows_report():
-        slip = "-" if r["lateral_slip_pct"] is None else f"{r['lateral_slip_pct']:.3f}"
-        use = "-" if r["friction_use_max"] is None else f"{r['friction_use_max']:.2f}"
-        lines.append(
-            f"# {r['row']:>3}  {r['paper_t0_s']:>6g} - {r['paper_t1_s']:<6g} {r['time_scale']:>4g}  "
-            f"{r['run_time_s']:>10.1f}  {r['share_pct']:>4.1f}%  {slip:>7}  {use:>8}"
-        )
-    lines.append("# * worst wheel's lateral slip RMS in the row, % of the whole run's speed RMS.")
+    lines += [f"# {line}" for line in schedule.table_lines()]
     body = yaml.dump(data, Dumper=_NoAliases, sort_keys=False, default_flow_style=None, width=100)
     return "\n".join(lines) + "\n" + body
 
