@@ -460,11 +460,27 @@ def _cmd_fastest(args) -> int:
         words += ["--set", item]
     command = " ".join(shlex.quote(w) for w in words)
     out.parent.mkdir(parents=True, exist_ok=True)
+    dumped = scen.spec.model_dump(mode="json")
+    settings = dict(_dotted(dumped, key) for key in _overrides(args))
     out.write_text(
-        scenario_text(scen.text, sched, name, criteria, source=str(args.scenario), command=command)
+        scenario_text(
+            scen.text, sched, name, criteria, source=str(args.scenario), command=command, settings=settings
+        )
     )
     print(f"wrote {out}" + (" (replacing the file that was there)" if replaced else ""))
     return EXIT_OK
+
+
+def _dotted(data: dict, key: str) -> tuple[str, object]:
+    """(key, the value at the dotted key of a nested dict); a key that runs into a list gives its
+    top-level key and that key's whole value."""
+    node = data
+    for part in key.split("."):
+        if not isinstance(node, dict):
+            top = key.split(".")[0]
+            return top, data[top]
+        node = node[part]
+    return key, node
 
 
 class _SweepProgress:

@@ -90,3 +90,25 @@ def test_per_window_position_error_is_within_25_percent_of_the_kinematic_plant(r
             ref_max = float(position_error(restart)[sel].max())
         rel = abs(wm["position_error_max_m"] - ref_max) / ref_max
         assert rel <= 0.25, (wm["t0"] / s, wm["position_error_max_m"], ref_max)
+
+
+FAST = ROOT / "scenarios" / "paper_section5_mujoco_fast.yaml"
+
+
+def test_the_fast_schedule_tracks_as_the_kinematic_plant_window_by_window():
+    """The per-row schedule with blends and ramps of the clock: on MuJoCo (mu = 1) every row's
+    maximum position error is within 25 % of the kinematic plant's under the same schedule, and
+    the run stays physically real (the criteria of its search)."""
+    scen = load_scenario(FAST)
+    run, _, plant, _ = simulate_scenario(scen)
+    krun, _, _, _ = simulate_scenario(load_scenario(FAST, {"plant": {"type": "kinematic"}}))
+    assert run.completed and krun.completed
+    assert scen.duration <= 720.0
+    rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows]
+    m = summary_metrics(run, rows)["windows"]
+    k = summary_metrics(krun, rows)["windows"]
+    assert len(m) == len(k) == 9
+    for wm, wk in zip(m, k, strict=True):
+        rel = abs(wm["position_error_max_m"] - wk["position_error_max_m"]) / wk["position_error_max_m"]
+        assert rel <= 0.25, (wm["t0"], wm["position_error_max_m"], wk["position_error_max_m"])
+    assert plant.liftoff_fraction().max() == 0.0

@@ -32,9 +32,10 @@ def test_compiled_loop_equals_the_python_loop():
     np.testing.assert_array_equal(plants[0].liftoff_fraction(), plants[1].liftoff_fraction())
 
 
-def test_compiled_loop_equals_the_python_loop_across_a_change_of_time_scale():
-    """A per-row time scale rescales the gains mid-run: both loops change them on the same
-    instant (the compiled one ends its chunk there)."""
+@pytest.mark.parametrize("ramp", [0.0, 0.05])
+def test_compiled_loop_equals_the_python_loop_across_a_change_of_time_scale(ramp):
+    """A per-row time scale changes the gains mid-run, in one step or along a ramp of the clock:
+    both loops set them from the same per-instant ratio."""
     table = [
         {"t0": 0.0, "t1": 0.2, "v": [0.05, 0.0, 0.0]},
         {"t0": 0.2, "t1": 0.5, "v": [0.05, 0.0, 0.05]},
@@ -44,13 +45,16 @@ def test_compiled_loop_equals_the_python_loop_across_a_change_of_time_scale():
         {
             "duration": 0.4,
             "time_scale": [1.0, 2.0],
+            "time_scale_ramp_s": ramp,
             "reference.table": table,
             "control_rate_hz": 500.0,
             "plant.slip_rate_hz": 250.0,
             "expect": [],
         },
     )
-    assert scen.reference().scale_changes() == [(0.2, 2.0)]
+    ratio = scen.reference().sample(np.arange(scen.n_steps) * scen.dt).ratio
+    assert ratio[0] == 1.0 and ratio[-1] == 2.0
+    assert (np.unique(ratio).size > 20) == (ramp > 0)  # a ramp passes through every instant's s
     runs = []
     for compiled in (False, True):
         plant = build_plant(scen)
@@ -58,7 +62,7 @@ def test_compiled_loop_equals_the_python_loop_across_a_change_of_time_scale():
         run, _ = simulate(plant, ctl, scen.reference(), scen.dt, scen.n_steps, compiled=compiled)
         runs.append((run, ctl))
     (a, ca), (b, cb) = runs
-    assert a.completed and b.completed and a.t[-1] == pytest.approx(0.6)
+    assert a.completed and b.completed and abs(a.t[-1] - scen.duration) <= 0.5 * scen.dt
     np.testing.assert_array_equal(a.state, b.state)
     np.testing.assert_array_equal(a.ctrl, b.ctrl)
     assert ca.params[1] == cb.params[1] == scen.spec.controller.k_g / 2.0

@@ -27,7 +27,10 @@ ENV = RERUN_ENV
 #: the stop was detected on); extended, every earlier number unchanged, by the slip of each
 #: window of the MuJoCo runs; recorded again on an AMD znver3, where the code before the
 #: perturbations gave the same numbers as after, bit for bit, and the robust_* scenarios added;
-#: paper_section5_mujoco_fast added with the per-row time scale (every earlier number unchanged).
+#: paper_section5_mujoco_fast added with the per-row time scale (every earlier number unchanged),
+#: and recorded again when it became the schedule with blends and ramps of the clock (a per-row
+#: time scale now reads the unscaled reference through the run's clock; every other number
+#: unchanged).
 _RECORD = json.loads((Path(__file__).with_name("data") / "scenario_metrics.json").read_text())
 BASELINE = _RECORD["scenarios"]
 #: numba compiles the kernels for the host CPU (its vector width and FMA decide the last bits), so

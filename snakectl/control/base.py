@@ -16,7 +16,7 @@ kernel, so both paths give the same numbers.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
@@ -123,11 +123,19 @@ class CompiledController:
         Constant parameters the kernel reads.
     state : ndarray
         The controller's state; the same array the Python object uses.
+    rate_slots : ndarray of int64
+        The entries of ``params`` that are rates (gains, 1/s): on a clock whose slow-down varies,
+        the loop sets ``params[rate_slots] = rate_base / ratio`` at every instant (the sample's
+        :attr:`~snakectl.reference.table.ReferenceSamples.ratio`). Empty: none.
+    rate_base : ndarray
+        Their values at ratio 1 (the controller's spec).
     """
 
     step: Callable
     params: np.ndarray
     state: np.ndarray
+    rate_slots: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
+    rate_base: np.ndarray = field(default_factory=lambda: np.empty(0))
 
 
 @dataclass(frozen=True)
@@ -148,12 +156,16 @@ class ContinuousForm:
     params : ndarray
     state : ndarray
         The controller's state at t = 0 (after :meth:`Controller.reset`).
+    rate_slots, rate_base : ndarray
+        As for :class:`CompiledController`: set at every stage from the stage's ratio.
     """
 
     rhs: Callable
     project: Callable
     params: np.ndarray
     state: np.ndarray
+    rate_slots: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
+    rate_base: np.ndarray = field(default_factory=lambda: np.empty(0))
 
 
 @runtime_checkable

@@ -514,6 +514,16 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             "gives one slow-down per row.",
             f"give {len(rows)} factors, one per row in order, or one number for the whole run.",
         )
+    try:
+        scen.clock  # noqa: B018  (the ramps of the slow-down fit their rows)
+    except ValueError as exc:
+        raise ScenarioError(
+            path,
+            "time_scale_ramp_s",
+            f"time_scale_ramp_s = {spec.time_scale_ramp_s:g} s does not fit in {where}: {exc}.",
+            "give a shorter time_scale_ramp_s (or a shorter reference.blend_s), or 0 to let s step at the "
+            "row boundaries.",
+        ) from None
     n = scen.duration * spec.control_rate_hz
     if n > MAX_STEPS:
         raise ScenarioError(

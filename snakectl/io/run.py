@@ -728,10 +728,11 @@ def run_scenario(
 
 
 def _clock(scen: Scenario) -> dict:
-    """The run's time against the unscaled table's at the row boundaries (piecewise linear
-    between them): how a time-scaled run is put back on the paper's time axis."""
-    clock = scen.clock
-    return {"t_s": clock.t_knots.tolist(), "paper_t_s": clock.tau_knots.tolist()}
+    """The run's time against the unscaled table's at the row boundaries, and densely inside
+    the ramps of a varying slow-down (read by linear interpolation): how a time-scaled run is
+    put back on the paper's time axis."""
+    t, tau = scen.clock.table()
+    return {"t_s": t.tolist(), "paper_t_s": tau.tolist()}
 
 
 def _perturbation_summary(scen: Scenario, plant) -> dict:

@@ -15,7 +15,8 @@ import numpy as np
 
 from snakectl.core import registry
 from snakectl.kinematics.snake import nominal_stance
-from snakectl.reference.spec import RunClock, row_scales
+from snakectl.reference.clock import ClockedReference, RunClock
+from snakectl.reference.spec import row_scales
 from snakectl.reference.table import Reference, path_deviation
 
 #: gamma* when the controller's settings have none, rad.
@@ -88,8 +89,10 @@ class Scenario:
     @property
     def clock(self) -> RunClock:
         """The map between the run's time and the unscaled table's time (:class:`RunClock`)."""
-        rows = self.spec.reference.rows
-        return RunClock([(r.t0, r.t1) for r in rows], row_scales(self.time_scale, len(rows)))
+        spec = self.spec
+        rows = spec.reference.rows
+        scales = row_scales(self.time_scale, len(rows))
+        return RunClock([(r.t0, r.t1) for r in rows], scales, spec.time_scale_ramp_s, spec.reference.blend_s)
 
     @property
     def first_scale(self) -> float:
@@ -108,8 +111,7 @@ class Scenario:
         if clock.uniform:
             s = clock.scales[0]
             return [(r.t0 * s, r.t1 * s) for r in self.spec.reference.rows]
-        t = clock.t_knots
-        return [(float(a), float(b)) for a, b in itertools.pairwise(t)]
+        return [(float(a), float(b)) for a, b in itertools.pairwise(clock.row_times)]
 
     @property
     def n_steps(self) -> int:
@@ -166,7 +168,7 @@ class Scenario:
         reference shape eta_r of (36) for the geometry the controller believes
         (:meth:`believed_geometry`): it is part of the controller's design."""
         length, gamma = self.believed_geometry()
-        return self.spec.reference.build(gamma, self.time_scale, length)
+        return self.spec.reference.build(gamma, self.time_scale, length, self.spec.time_scale_ramp_s)
 
     def conditioning(self) -> dict:
         """The reference conditioning and how far it moves g_r from the unconditioned path over
@@ -177,8 +179,10 @@ class Scenario:
         if spec.blend_s == 0.0:
             return {**out, "g_r_position_deviation_max_m": 0.0, "g_r_heading_deviation_max_rad": 0.0}
         length, gamma = self.believed_geometry()
-        plain = spec.unconditioned().build(gamma, self.time_scale, length)
-        return {**out, **path_deviation(self.reference(), plain, self.duration)}
+        ref, plain = self.reference(), spec.unconditioned().build(gamma, self.time_scale, length)
+        if isinstance(ref, ClockedReference):  # the same path on the paper's clock
+            return {**out, **path_deviation(ref.paper, plain.paper, self.spec.duration)}
+        return {**out, **path_deviation(ref, plain, self.duration)}
 
     def initial_phi(self) -> np.ndarray:
         """The initial shape, rad."""

@@ -153,7 +153,13 @@ class _ScenarioFields(Spec):
     """Slow the scenario by s (1 <= s <= 1000) along the same path: duration and row times x s,
     velocities / s, ramp slopes / s^2, gains k_g, k_eta / s, beta / s^2; ``control_rate_hz`` is not
     scaled. A list gives one s per row of the reference table: each row is stretched by its own s,
-    the reference continuous where s changes, the gains rescaled there.
+    the reference continuous where s changes, the gains following s at every instant.
+    """
+    time_scale_ramp_s: bounded(0.0, MAX_TIME_S, lo_open=False) = 0.0
+    """With a ``time_scale`` list: paper seconds over which the slow-down passes from one row's s to
+    the next's along a C2 smoothstep of 1/s, inside the faster row, beside the boundary's blend window
+    (``reference.blend_s``), so that the joint-rate command does not step where s changes and the
+    boundary is taken at the slower s (0: s steps at the row boundary).
     """
     initial: InitialSpec = InitialSpec()
     """Initial state."""

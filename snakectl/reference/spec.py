@@ -5,11 +5,11 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-import numpy as np
 from pydantic import Field
 
 from snakectl.core import registry
 from snakectl.core.spec import MAX_TIME_S, Acceleration3, Pose, Spec, Velocity3, bounded
+from snakectl.reference.clock import ClockedReference, RunClock
 from snakectl.reference.table import Reference, Segment
 
 
@@ -39,8 +39,9 @@ class ReferenceSpecBase(Spec):
     blend_s: bounded(0.0, MAX_TIME_S, lo_open=False) = 0.0
     """Reference conditioning: the width, s of the unscaled table's time, of a window centred on each
     row boundary over which v_r passes smoothly from one row to the next and eta_r from one row's shape
-    to the other's, instead of stepping (0: the steps are kept; at most the shortest row). Stretched
-    with each side's ``time_scale``; the summary reports how far g_r moves from the unconditioned path.
+    to the other's, instead of stepping (0: the steps are kept; at most the shortest row). Read on the
+    run's clock like the rest of the reference; the summary reports how far g_r moves from the
+    unconditioned path.
     """
     blend_order: Literal["C1", "C2"] = "C2"
     """Continuity of the blends: ``C1`` (cubic smoothstep) or ``C2`` (quintic: v_r and eta_r twice
@@ -61,10 +62,14 @@ class ReferenceSpecBase(Spec):
         rows = registry.get("generator", self.generator.type).factory(self.generator)
         return [r if isinstance(r, RowSpec) else RowSpec(**r) for r in rows]
 
-    def build(self, gamma: float, time_scale=1.0, link_length: float = 1.0) -> Reference:
-        """The reference on the run's time axis, with its blends: each row's times stretched by its s
-        (row after row, so that the reference stays continuous where s changes), velocities / s,
-        slopes / s^2 and beta / s^2, which traces the same path as the unscaled table.
+    def build(self, gamma: float, time_scale=1.0, link_length: float = 1.0, ramp_s: float = 0.0):
+        """The reference on the run's time axis, with its blends.
+
+        One slow-down s for the whole run: the table's times x s, velocities / s, slopes / s^2
+        and beta / s^2, which traces the same path as the unscaled table (a :class:`Reference`).
+        One s per row: the unscaled reference read on the run's clock (a
+        :class:`~snakectl.reference.clock.ClockedReference`), with s stepping at the row
+        boundaries or, with ``ramp_s``, passing smoothly from one row's to the next's.
 
         Parameters
         ----------
@@ -74,23 +79,27 @@ class ReferenceSpecBase(Spec):
             The slow-down s >= 1, or one per row of the table.
         link_length : float
             L of the snake the reference shape eta_r is for, m.
+        ramp_s : float
+            Paper seconds over which s passes from one row's to the next's (0: a step).
         """
         rows = self.rows
         scales = row_scales(time_scale, len(rows))
-        clock = RunClock([(row.t0, row.t1) for row in rows], scales)
+        if len(set(scales)) > 1:
+            paper = self.build(gamma, 1.0, link_length)
+            clock = RunClock([(row.t0, row.t1) for row in rows], scales, ramp_s, self.blend_s)
+            return ClockedReference(paper, clock, scales[0])
+        s = scales[0]
         segs = []
-        for k, (row, s) in enumerate(zip(rows, scales, strict=True)):
-            # a uniform slow-down keeps the products row.t0 x s (the numbers of a scalar s)
-            t0, t1 = (row.t0 * s, row.t1 * s) if clock.uniform else clock.t_knots[k : k + 2]
+        for row in rows:
             v, dv = tuple(x / s for x in row.v), tuple(a / s**2 for a in row.dv_dt)
-            segs.append(Segment(float(t0), float(t1), v, dv, beta=self.beta / s**2, scale=s))
+            segs.append(Segment(float(row.t0 * s), float(row.t1 * s), v, dv, beta=self.beta / s**2, scale=s))
         blends = None
         if self.blend_s > 0.0:
-            h = 0.5 * self.blend_s
-            blends = [(h * scales[k], h * scales[k + 1]) for k in range(len(rows) - 1)]
+            h = 0.5 * self.blend_s * s
+            blends = [(h, h)] * (len(rows) - 1)
         order = 1 if self.blend_order == "C1" else 2
         return Reference(
-            segs, gamma, self.beta / scales[0] ** 2, self.g0, link_length, blends=blends, blend_order=order
+            segs, gamma, self.beta / s**2, self.g0, link_length, blends=blends, blend_order=order
         )
 
     def unconditioned(self) -> ReferenceSpecBase:
@@ -112,45 +121,6 @@ def row_scales(time_scale, n_rows: int) -> list[float]:
     if len(scales) != n_rows:
         raise ValueError(f"time_scale has {len(scales)} factors for {n_rows} rows")
     return scales
-
-
-class RunClock:
-    """The map between a run's time t and the unscaled table's (paper) time tau under a per-row
-    slow-down: piecewise linear, dt / dtau = s of the row.
-
-    Parameters
-    ----------
-    rows : sequence of (t0, t1)
-        The unscaled rows, s.
-    scales : sequence of float
-        The slow-down of each row.
-    """
-
-    def __init__(self, rows, scales):
-        tau = [rows[0][0]] + [r[1] for r in rows]
-        t = [0.0]
-        for (a, b), s in zip(rows, scales, strict=True):
-            t.append(t[-1] + (b - a) * s)
-        self.tau_knots = np.asarray(tau, dtype=float)
-        self.t_knots = np.asarray(t, dtype=float)
-        self.scales = np.asarray(scales, dtype=float)
-
-    @property
-    def uniform(self) -> bool:
-        """Whether every row has the same slow-down."""
-        return bool(np.all(self.scales == self.scales[0]))
-
-    def run_time(self, tau):
-        """t(tau), s (tau within the table; a uniform s: tau x s exactly)."""
-        if self.uniform:
-            return np.asarray(tau, dtype=float) * self.scales[0]
-        return np.interp(tau, self.tau_knots, self.t_knots)
-
-    def paper_time(self, t):
-        """tau(t), s."""
-        if self.uniform:
-            return np.asarray(t, dtype=float) / self.scales[0]
-        return np.interp(t, self.t_knots, self.tau_knots)
 
 
 __all__ = ["ReferenceSpecBase", "RowSpec", "RunClock", "row_scales"]

@@ -45,8 +45,8 @@ class Segment:
     beta : float or None
         Regularisation of (36) on this row, (m/s)^2; None: the reference's.
     scale : float
-        The slow-down s this row was built with from the unscaled table (1: none): the
-        controller's gains on the row are its unscaled ones / s (:meth:`Reference.scale_changes`).
+        The slow-down s this row was built with from the unscaled table (1: none); the blends
+        are shaped in the unscaled table's time.
     """
 
     t0: float
@@ -73,6 +73,9 @@ class ReferenceSamples:
         Reference shape and its rate (1/s).
     row : ndarray, shape (n,)
         Index of the table row each sample falls in.
+    ratio : ndarray, shape (n,), or None
+        On a clock whose slow-down varies (:mod:`snakectl.reference.clock`): s(t) / s_first, the
+        factor the controller's rate gains (1/s) are divided by at each sample; None: 1 throughout.
     """
 
     t: np.ndarray
@@ -81,6 +84,7 @@ class ReferenceSamples:
     eta_r: np.ndarray
     eta_r_dot: np.ndarray
     row: np.ndarray
+    ratio: np.ndarray | None = None
 
     @property
     def phi_r(self) -> np.ndarray:
@@ -96,6 +100,7 @@ class ReferenceSamples:
             eta_r=self.eta_r[index],
             eta_r_dot=self.eta_r_dot[index],
             row=self.row[index],
+            ratio=None if self.ratio is None else self.ratio[index],
         )
 
 
@@ -284,22 +289,6 @@ class Reference:
 
         b = np.broadcast_to(b, t.shape)  # the heading's rate steps at b when s does: one rule each side
         return integral(a, np.minimum(t, b)) + integral(b, np.maximum(t, b))
-
-    @property
-    def uniformly_scaled(self) -> bool:
-        """Whether every row was built with the same slow-down (then the controller's gains are
-        the same throughout)."""
-        return len({s.scale for s in self.segments}) == 1
-
-    def scale_changes(self) -> list[tuple[float, float]]:
-        """Where the slow-down changes from one row to the next: (row start t0 s, the new row's
-        s) for every row whose s differs from the previous row's. A controller built for the
-        first row's s rescales its gains by s_first / s there."""
-        out = []
-        for prev, seg in zip(self.segments[:-1], self.segments[1:], strict=True):
-            if seg.scale != prev.scale:
-                out.append((seg.t0, seg.scale))
-        return out
 
     @property
     def breakpoints(self) -> np.ndarray:

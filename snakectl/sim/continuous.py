@@ -27,7 +27,6 @@ from snakectl.plants.kinematic import DET_FLOOR
 from snakectl.reference.table import Reference
 from snakectl.sim.record import CHUNK, Recorder
 from snakectl.sim.result import RunResult
-from snakectl.sim.retime import GainSchedule
 from snakectl.sim.stop import Stop, StopSpec, interrupted_stop
 
 # status of a kernel call: the stops found on a sample (its shape, its command) keep that sample;
@@ -51,6 +50,10 @@ _CHUNK_SIGNATURE = types.UniTuple(types.int64, 2)(
     types.float64,
     *([_MAT] * 8),
     _VEC,
+    _VEC,
+    types.int64[::1],
+    _VEC,
+    _VEC,
     types.float64,
     types.int64,
     _MAT,
@@ -58,9 +61,38 @@ _CHUNK_SIGNATURE = types.UniTuple(types.int64, 2)(
 )
 
 
+@jit_signature(types.void(_VEC, types.int64[::1], _VEC, types.float64))
+def _set_rates(cp, slots, base, ratio):
+    """The law's rate entries at a stage: cp[slots] = base / ratio."""
+    for i in range(slots.size):
+        cp[slots[i]] = base[i] / ratio
+
+
 @jit_signature(_CHUNK_SIGNATURE)
 def _run_chunk(
-    rhs, project, X, k0, k1, dt, G, V, E, ED, GL, VL, EL, EDL, cp, margin, n_hold, state_out, ctrl_out
+    rhs,
+    project,
+    X,
+    k0,
+    k1,
+    dt,
+    G,
+    V,
+    E,
+    ED,
+    GL,
+    VL,
+    EL,
+    EDL,
+    RH,
+    RL,
+    slots,
+    base,
+    cp,
+    margin,
+    n_hold,
+    state_out,
+    ctrl_out,
 ):
     """RK4 steps k0 .. k1-1 of a chunk (indices local to it); returns (samples fully recorded
     so far, status).
@@ -68,7 +100,8 @@ def _run_chunk(
     Reference arrays: (G, V, E, ED) on the chunk's half-step grid (index 2k = t_k, right
     limits) and (GL, VL, EL, EDL) at the ends of its steps as left limits (index k = t_{k+1}),
     for the last stage of each step. Step k is taken while ``k + 1 < n_hold`` (no step after
-    the run's last instant).
+    the run's last instant). ``RH``, ``RL``: the slow-down ratio on the same two grids; every
+    stage sets the law's rate entries ``cp[slots] = base / ratio`` of its time.
     """
     nx = X.shape[0]
     out = np.empty(ctrl_out.shape[1])
@@ -85,6 +118,7 @@ def _run_chunk(
             state_out[k, M_PHI_DOT : M_PHI_DOT + 2] = np.nan
             return k, _NEAR_SINGULAR
         j = 2 * k
+        _set_rates(cp, slots, base, RH[j])
         rhs(X, G[j], V[j], E[j], ED[j], cp, out, k1v)
         state_out[k, M_PHI_DOT] = out[CMD]
         state_out[k, M_PHI_DOT + 1] = out[CMD + 1]
@@ -94,18 +128,25 @@ def _run_chunk(
         if k + 1 >= n_hold:
             return k + 1, _OK
         Xs[:] = X + 0.5 * dt * k1v
+        _set_rates(cp, slots, base, RH[j + 1])
         rhs(Xs, G[j + 1], V[j + 1], E[j + 1], ED[j + 1], cp, tmp, k2v)
         Xs[:] = X + 0.5 * dt * k2v
         rhs(Xs, G[j + 1], V[j + 1], E[j + 1], ED[j + 1], cp, tmp, k3v)
         Xs[:] = X + dt * k3v
         if abs(det_A_phi(Xs[_X_PHI : _X_PHI + 2])) < DET_FLOOR:
             return k + 1, _SINGULAR_IN_STEP
+        _set_rates(cp, slots, base, RL[k])
         rhs(Xs, GL[k], VL[k], EL[k], EDL[k], cp, tmp, k4v)
         X[:] = X + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
         project(X)
         if not np.all(np.isfinite(X)):
             return k + 1, _NON_FINITE_IN_STEP
     return k1, _OK
+
+
+def _ratio(samples) -> np.ndarray:
+    """The samples' slow-down ratio (ones when the clock is uniform)."""
+    return np.ones(samples.t.size) if samples.ratio is None else np.ascontiguousarray(samples.ratio)
 
 
 def run_continuous(
@@ -120,7 +161,6 @@ def run_continuous(
     progress=None,
     record_stride: int = 1,
     on_chunk=None,
-    gains: GainSchedule | None = None,
 ) -> RunResult:
     """Integrate the continuous-time closed loop with RK4 at step dt.
 
@@ -146,9 +186,6 @@ def run_continuous(
         Keep every ``record_stride``-th sample, and the last (1: all of them).
     on_chunk : callable, optional
         ``on_chunk(k0, chunk)`` with every chunk at the full rate (:mod:`snakectl.sim.record`).
-    gains : GainSchedule, optional
-        Where a per-row time scale rescales the law's gains in ``form.params`` (chunks end
-        there; a step takes the gains of the row it starts in).
 
     Returns
     -------
@@ -170,19 +207,19 @@ def run_continuous(
     try:
         while k0 < n_steps and why is None:
             k1 = min(n_steps, k0 + CHUNK)
-            if gains is not None:
-                k1 = gains.chunk_end(k0, k1)
-                gains.apply(k0)
             m = k1 - k0
             final = k1 == n_steps
             rh = half.sample(np.arange(2 * k0, min(2 * k1, 2 * n_steps - 1)) * (0.5 * dt))
             G, V, E, ED = (np.ascontiguousarray(a) for a in (rh.g_r, rh.v_r, rh.eta_r, rh.eta_r_dot))
+            RH = _ratio(rh)
             t_left = np.arange(k0 + 1, min(k1 + 1, n_steps)) * dt
             if t_left.size:
                 rl = left.sample(t_left)
                 GL, VL, EL, EDL = (np.ascontiguousarray(a) for a in (rl.g_r, rl.v_r, rl.eta_r, rl.eta_r_dot))
+                RL = _ratio(rl)
             else:  # a one-sample run takes no step
                 GL, VL, EL, EDL = np.empty((0, 3)), np.empty((0, 3)), np.empty((0, 2)), np.empty((0, 2))
+                RL = np.empty(0)
             state = np.full((m, STATE_SIZE), np.nan)
             ctrl = np.full((m, signals.size), np.nan)
             tns = np.zeros(m, dtype=np.int64)
@@ -208,6 +245,10 @@ def run_continuous(
                         VL,
                         EL,
                         EDL,
+                        RH,
+                        RL,
+                        form.rate_slots,
+                        form.rate_base,
                         form.params,
                         margin,
                         m if final else m + 1,

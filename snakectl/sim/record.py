@@ -66,7 +66,8 @@ class Recorder:
         b.ctrl[a:z] = chunk.ctrl[idx]
         b.controller_ns[a:z] = chunk.controller_ns[idx]
         for f in chunk.ref.__dataclass_fields__:
-            getattr(b.ref, f)[a:z] = getattr(chunk.ref, f)[idx]
+            if getattr(b.ref, f) is not None:  # ratio: None on a uniform clock
+                getattr(b.ref, f)[a:z] = getattr(chunk.ref, f)[idx]
         for name, v in (chunk.perturbed or {}).items():
             b.perturbed[name][a:z] = v[idx]
         self._kept = z
@@ -98,7 +99,7 @@ def _allocate(like: RunResult, n: int) -> RunResult:
     """Empty arrays for n samples shaped as those of ``like``."""
 
     def new(a):
-        return np.empty((n, *a.shape[1:]), dtype=a.dtype)
+        return None if a is None else np.empty((n, *a.shape[1:]), dtype=a.dtype)
 
     ref = like.ref
     return RunResult(

@@ -6,11 +6,11 @@ import numpy as np
 
 from snakectl.control.base import Controller, Observation
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Plant
+from snakectl.reference.clock import ClockedReference
 from snakectl.reference.table import Reference
 from snakectl.sim.channel import Channel
 from snakectl.sim.continuous import run_continuous
 from snakectl.sim.result import RunResult
-from snakectl.sim.retime import GainSchedule
 from snakectl.sim.stop import StopSpec
 from snakectl.sim.zoh import run_zoh
 
@@ -64,9 +64,10 @@ def simulate(
         Already reset (:meth:`~snakectl.plants.base.Plant.reset`).
     controller : Controller
         Not yet reset: its state is initialised here from the first observation.
-    reference : Reference
-        With a per-row time scale, the controller's gains are rescaled where it changes
-        (:class:`~snakectl.sim.retime.GainSchedule`).
+    reference : Reference or ClockedReference
+        On a clock whose slow-down varies (a per-row time scale), every sample carries the ratio
+        the controller's gains are divided by (its ``rescale_time``; compiled loops: the
+        ``rate_slots`` of its compiled form).
     dt : float
         Control period (``zoh``) or RK4 step (``continuous``), s.
     n_steps : int
@@ -104,7 +105,8 @@ def simulate(
         "phi0": meas[M_PHI : M_PHI + 2].tolist(),
         **controller.reset(obs),
     }
-    gains = GainSchedule.of(reference, dt, controller)
+    if isinstance(reference, ClockedReference) and not hasattr(controller, "rescale_time"):
+        raise ValueError(f"the {controller.name} controller cannot change its time scale during a run")
     if channel is not None:
         initial["g0_measured"] = obs.g.tolist()
         initial["phi0_measured"] = obs.phi.tolist()
@@ -124,7 +126,6 @@ def simulate(
             progress=progress,
             record_stride=record_stride,
             on_chunk=on_chunk,
-            gains=gains,
         )
     else:
         result = run_zoh(
@@ -139,7 +140,6 @@ def simulate(
             record_stride=record_stride,
             on_chunk=on_chunk,
             channel=channel,
-            gains=gains,
         )
     return result, initial
 

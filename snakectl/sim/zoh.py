@@ -32,7 +32,6 @@ from snakectl.reference.table import Reference, ReferenceSamples
 from snakectl.sim.channel import Channel
 from snakectl.sim.record import CHUNK, Recorder
 from snakectl.sim.result import RunResult
-from snakectl.sim.retime import GainSchedule
 from snakectl.sim.stop import Stop, StopSpec, interrupted_stop, non_finite_stop, shape_stop
 
 
@@ -48,7 +47,6 @@ def run_zoh(
     record_stride: int = 1,
     on_chunk=None,
     channel: Channel | None = None,
-    gains: GainSchedule | None = None,
 ) -> RunResult:
     """Run the closed loop on the time grid ``t_k = k dt`` under a zero-order hold.
 
@@ -79,8 +77,6 @@ def run_zoh(
         Sensors, delays and actuator limits between plant and controller, already started
         (:meth:`~snakectl.sim.channel.Channel.start`); None: the controller reads the plant and
         drives it directly.
-    gains : GainSchedule, optional
-        Where a per-row time scale rescales the controller's gains (chunks end there).
 
     Returns
     -------
@@ -116,9 +112,6 @@ def run_zoh(
     try:
         while k0 < n and why is None:
             k1 = min(n, k0 + CHUNK)
-            if gains is not None:
-                k1 = gains.chunk_end(k0, k1)
-                gains.apply(k0)
             cref = chunk_of(k0, k1)
             state = np.full((k1 - k0, STATE_SIZE), np.nan)
             ctrl = np.full((k1 - k0, width), np.nan)
@@ -189,6 +182,7 @@ def _run_python(
     if pert is not None:
         measured, applied, z_true = pert["measured"], pert["applied"], pert.get("z_true")
     t, g_r, v_r, eta_r, eta_r_dot = ref.t, ref.g_r, ref.v_r, ref.eta_r, ref.eta_r_dot
+    ratio = ref.ratio  # a varying slow-down: the gains of each instant (compiled loops: rate_slots)
     margin = stop.singular_margin
     hold_until = m - 1 if final else m  # no hold after the run's last instant
     why = None
@@ -218,6 +212,8 @@ def _run_python(
                     e = controller.error(true_obs)
                     z_true[k] = np.nan if e is None else e
             obs = Observation(float(t[k]), g, phi, phi_dot, g_r[k], v_r[k], eta_r[k], eta_r_dot[k])
+            if ratio is not None:
+                controller.rescale_time(float(ratio[k]))
             t0 = perf()
             out = controller.command(obs, dt)
             tns[k] = perf() - t0

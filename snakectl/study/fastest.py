@@ -1,7 +1,7 @@
 """The fastest per-row schedule that keeps a scenario physically real.
 
 A uniform slow-down makes every row of the reference pay for the worst one. This search gives
-each row its own slow-down s (a ``time_scale`` list, :mod:`snakectl.sim.retime`), the smallest of
+each row its own slow-down s (a ``time_scale`` list, :mod:`snakectl.reference.clock`), the smallest of
 a ladder of candidates at which the run up to the end of that row still meets the criteria: it
 completes, no wheel lifts off at any physics step, the worst wheel's lateral slip RMS stays under
 a bound (in % of the speed RMS, as ``metrics.slip`` reports it), and, if given, the friction use
@@ -24,7 +24,10 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import yaml
+
+from snakectl.reference.clock import RunClock
 
 #: The slow-downs tried, fastest first.
 DEFAULT_LADDER = (1.0, 2.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0)
@@ -96,6 +99,9 @@ class Schedule:
     trials : list of Trial
     final : dict or None
         The summary of the whole run under ``factors`` (the last trial when it covers the run).
+    ramp_s, blend_s : float
+        The scenario's ``time_scale_ramp_s`` and ``reference.blend_s`` (the ramps of the clock
+        change the rows' run times).
     """
 
     table: list[dict]
@@ -104,21 +110,29 @@ class Schedule:
     stuck_row: int | None
     trials: list[Trial] = field(default_factory=list)
     final: dict | None = None
+    ramp_s: float = 0.0
+    blend_s: float = 0.0
+
+    def _row_run_times(self) -> np.ndarray:
+        """Each row's simulated time, s, on the schedule's clock."""
+        rows = [(r["t0"], r["t1"]) for r in self.table]
+        return np.diff(RunClock(rows, self.factors, self.ramp_s, self.blend_s).row_times)
 
     @property
     def run_time_s(self) -> float:
         """Simulated time of the whole schedule, s."""
-        return sum((r["t1"] - r["t0"]) * s for r, s in zip(self.table, self.factors, strict=True))
+        return float(self._row_run_times().sum())
 
     def rows_report(self) -> list[dict]:
         """Per row: paper span, s, run time and its share, and the final run's slip in the row."""
         total = self.run_time_s
         windows = ((self.final or {}).get("metrics") or {}).get("windows") or []
         out = []
+        times = self._row_run_times()
         for i, (r, s) in enumerate(zip(self.table, self.factors, strict=True)):
             w = windows[i] if i < len(windows) and windows[i] else {}
             slip = w.get("slip") or {}
-            run = (r["t1"] - r["t0"]) * s
+            run = float(times[i])
             out.append(
                 {
                     "row": i,
@@ -263,7 +277,7 @@ def search_fastest(
     final = None
     if stuck is None:
         final = last.summary
-    return Schedule(table, chosen, stuck is None, stuck, trials, final)
+    return Schedule(table, chosen, stuck is None, stuck, trials, final, base.spec.time_scale_ramp_s, blend)
 
 
 class _NoAliases(yaml.SafeDumper):
@@ -280,11 +294,19 @@ def scenario_text(
     criteria: Criteria,
     source: str | None = None,
     command: str | None = None,
+    settings: dict | None = None,
 ) -> str:
     """The scenario file of a schedule: the source scenario with its table and ``time_scale``
     replaced and an ``expect:`` block holding the criteria and the simulated time, headed by a
-    comment with the command and the table of where the time goes (YAML text)."""
+    comment with the command and the table of where the time goes (YAML text). ``settings``:
+    dotted keys to validated values (the search's ``--set``), written into the file."""
     data = yaml.safe_load(source_text)
+    for key, value in (settings or {}).items():
+        *parents, leaf = key.split(".")
+        node = data
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = value
     src = data.get("name", "the scenario")
     data["name"] = name
     budget = "" if criteria.friction_budget is None else f", friction use <= {criteria.friction_budget:g}"

@@ -64,8 +64,9 @@ class TFController(ControllerBase):
 
     def rescale_time(self, ratio: float) -> None:
         """Run the law ``ratio`` times slower than the spec it was built with: gains k_g, k_eta of
-        the spec / ratio, 1/s (a per-row time scale, where the slow-down changes from s0 to s:
-        ratio = s / s0). In place: compiled loops holding :attr:`params` see the change."""
+        the spec / ratio, 1/s (a slow-down that varies along the run: ratio = s(t) / s_first), set
+        by the loops at every instant whose sample carries a ratio. In place: the compiled loops
+        set the same entries from :meth:`compiled`'s ``rate_slots``."""
         self.params[1] = self.spec.k_g / ratio
         self.params[2] = self.spec.k_eta / ratio
 
@@ -97,11 +98,15 @@ class TFController(ControllerBase):
 
     def compiled(self) -> CompiledController:
         """:func:`~snakectl.control.tf.law.control_step` with this controller's parameters and alpha."""
-        return CompiledController(step=control_step, params=self.params, state=self.alpha)
+        return CompiledController(control_step, self.params, self.alpha, *self._rates())
 
     def continuous(self) -> ContinuousForm:
         """The closed loop with the kinematic model (:mod:`snakectl.control.tf.continuous`)."""
-        return ContinuousForm(rhs=closed_loop_rhs, project=project, params=self.params, state=self.alpha)
+        return ContinuousForm(closed_loop_rhs, project, self.params, self.alpha, *self._rates())
+
+    def _rates(self):
+        """The gains' entries of :attr:`params` and their values at ratio 1 (:meth:`rescale_time`)."""
+        return np.array([1, 2], dtype=np.int64), np.array([self.spec.k_g, self.spec.k_eta])
 
     def series(self, diagnostics: dict, eta_r: np.ndarray) -> dict:
         """The transversality margins along the run: ``sigma_min_H`` and ``tf_gap`` per sample

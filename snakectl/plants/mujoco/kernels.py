@@ -165,6 +165,8 @@ def controlled_chunk(
     step,
     params,
     cstate,
+    rate_slots,
+    rate_base,
     k0,
     k1,
     n_sub,
@@ -174,6 +176,7 @@ def controlled_chunk(
     V,
     E,
     ED,
+    R,
     dt,
     margin,
     n_hold,
@@ -188,7 +191,9 @@ def controlled_chunk(
     :class:`~snakectl.control.base.CompiledController`, with its ``params`` and ``cstate``)
     and the physics. ``pending[0]`` holds physics steps still owed by the last instant (after a
     LOG_FULL return). The command of instant k is held while ``k + 1 < n_hold`` (the run's last
-    instant has no hold). ``phys``: as for :func:`physics_steps`. Returns (next instant, status)."""
+    instant has no hold). ``phys``: as for :func:`physics_steps`. ``R``: per instant, the ratio
+    the controller's rate entries ``params[rate_slots] = rate_base / R[k]`` take (a varying
+    slow-down; all ones otherwise). Returns (next instant, status)."""
     qpos, qvel, iv, fv, st = phys[2], phys[3], phys[7], phys[8], phys[9]
     for k in range(k0, k1):
         if pending[0] > 0:
@@ -201,6 +206,8 @@ def controlled_chunk(
         state_out[k, :] = meas
         if near_singular(meas[M_PHI], meas[M_PHI + 1], margin):
             return k, NEAR_SINGULAR
+        for i in range(rate_slots.size):
+            params[rate_slots[i]] = rate_base[i] / R[k]
         step(T[k], meas, G[k], V[k], E[k], ED[k], params, cstate, dt, out)
         ctrl_out[k, :] = out
         if not (math.isfinite(out[CMD]) and math.isfinite(out[CMD + 1])):

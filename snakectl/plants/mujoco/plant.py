@@ -524,15 +524,18 @@ class MujocoPlant:
                 k1 = min(k1, k + max(1, (b - self._steps) // sched.n_sub))
         steps0 = self._steps
         if self._refs is None or self._refs[0] is not ref:
-            arrays = (ref.t, ref.g_r, ref.v_r, ref.eta_r, ref.eta_r_dot)
-            self._refs = (ref, *(np.ascontiguousarray(a) for a in arrays))
-        _, T, G, V, E, ED = self._refs
+            ratio = np.ones(ref.t.size) if ref.ratio is None else ref.ratio
+            arrays = (ref.t, ref.g_r, ref.v_r, ref.eta_r, ref.eta_r_dot, ratio)
+            self._refs = (ref, *(np.ascontiguousarray(a, dtype=float) for a in arrays))
+        _, T, G, V, E, ED, R = self._refs
         if self._out is None or self._out.size != ctrl_out.shape[1]:
             self._out = np.empty(ctrl_out.shape[1])
         k_new, code = K.controlled_chunk(
             controller.step,
             controller.params,
             controller.state,
+            controller.rate_slots,
+            controller.rate_base,
             k,
             k1,
             physics_substeps(dt, self.timestep),
@@ -542,6 +545,7 @@ class MujocoPlant:
             V,
             E,
             ED,
+            R,
             dt,
             margin,
             n if final else n + 1,
