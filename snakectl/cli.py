@@ -26,7 +26,7 @@ the batch stops there.
 
 With ``--progress lines`` the command announces on stderr ``snakectl: phase imports`` as it
 starts, then for each run ``NAME: phase P`` as the run enters each phase P of
-:data:`snakectl.io.run.PHASES` (compile, settle, loop, metrics, figures, recording), besides
+:data:`snakectl.io.run.PHASES` (compile, govern, settle, loop, metrics, figures, recording), besides
 ``NAME: started`` and a line per tenth of the loop.
 """
 

@@ -514,6 +514,41 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             "gives one slow-down per row.",
             f"give {len(rows)} factors, one per row in order, or one number for the whole run.",
         )
+    gov = spec.governor
+    if gov.enabled:
+        why = None
+        if not isinstance(spec.time_scale, (int, float)):
+            why = (
+                "the governor sets the slow-down itself; time_scale is the one it starts at",
+                "give one number",
+            )
+        elif spec.plant.type != "mujoco":
+            why = (
+                f"the governor reads the wheels' friction use, which the {spec.plant.type} plant does not "
+                "measure",
+                "use plant.type: mujoco, or governor.enabled: false",
+            )
+        elif spec.control_mode != "zoh":
+            why = ("the governor runs the zero-order-hold loop only", "use control_mode: zoh")
+        elif not spec.perturbations.channel_is_null():
+            why = (
+                "a governed run is simulated twice (governed, then recorded on its clock), which sensor "
+                "noise, delays and actuator limits would make differ",
+                "leave perturbations' sensing, delay and actuator limits out of a governed scenario",
+            )
+        elif gov.period_s < 1.0 / spec.control_rate_hz - 1e-12:
+            why = (
+                f"governor.period_s = {gov.period_s:g} s is shorter than a control period",
+                f"give at least {1.0 / spec.control_rate_hz:g} s",
+            )
+        elif not gov.s_min <= float(spec.time_scale) <= gov.s_max:
+            why = (
+                f"time_scale = {spec.time_scale:g}, where the governor starts, is outside [s_min, s_max] = "
+                f"[{gov.s_min:g}, {gov.s_max:g}]",
+                "give a time_scale between them",
+            )
+        if why is not None:
+            raise ScenarioError(path, "governor", why[0] + ".", why[1] + ".")
     try:
         scen.clock  # noqa: B018  (the ramps of the slow-down fit their rows)
     except ValueError as exc:

@@ -22,6 +22,7 @@ import errno
 import functools
 import hashlib
 import json
+import math
 import os
 import platform
 import signal
@@ -92,6 +93,47 @@ def build_plant(scen: Scenario):
     return plant
 
 
+def govern_scenario(scen: Scenario, on_period=None) -> None:
+    """Run a governed scenario's loop with the governor in it (:func:`snakectl.sim.governor.govern`)
+    and keep the clock it built on the scenario (``scen.governed_clock``, ``scen.governor_facts``):
+    the run that follows, on that clock, is the one recorded. ``on_period``: as for ``govern``."""
+    from snakectl.analysis.slip import slip_series
+    from snakectl.sim.governor import govern
+
+    plant = build_plant(scen)
+    seen = [plant.slip_log_since(0).shape[0]]  # the settled state's rows are not the loop's
+    floor = scen.spec.governor.min_load * plant.weight_n / 6.0
+
+    def measure() -> tuple[float, float]:
+        log = plant.slip_log_since(seen[0])
+        seen[0] += log.shape[0]
+        if not log.shape[0]:
+            return 0.0, 0.0
+        series = slip_series(log, plant.layout, plant.spec.wheel_radius, plant.wheel_friction)
+        use, slip = series["friction_use"], float(np.abs(series["lateral"]).max())
+        if np.isnan(use).any() or series["normal"].min() < floor:
+            return math.inf, slip
+        return float(use.max()), slip
+
+    rows = [(r.t0, r.t1) for r in scen.spec.reference.rows]
+    w0 = time.perf_counter()
+    clock, facts = govern(
+        plant,
+        scen.build_controller(),
+        scen.paper_reference(),
+        rows,
+        scen.spec.governor,
+        scen.first_scale,
+        scen.dt,
+        scen.spec.duration,
+        measure,
+        scen.spec.stop.singular_margin,
+        on_period,
+    )
+    scen.governed_clock = clock
+    scen.governor_facts = {**facts, "wall_s": time.perf_counter() - w0}
+
+
 def simulate_scenario(
     scen: Scenario,
     progress=None,
@@ -131,6 +173,8 @@ def simulate_scenario(
         After the run (its diagnostics, e.g. the MuJoCo slip log).
     controller : Controller
     """
+    if scen.governed and scen.governed_clock is None and n_steps is None:
+        govern_scenario(scen)
     n = scen.n_steps if n_steps is None else min(n_steps, scen.n_steps)
     if on_phase is not None:
         on_phase("settle")
@@ -253,10 +297,11 @@ def _nanmin(a):
 # ---- the run folder: what a run writes, and the folder it may write into -----------------------
 
 #: The phases of a run, in order, as announced to ``on_phase``: ``compile`` (a three-step dry
-#: run compiles or loads the kernels), ``settle`` (the plant's reset: a MuJoCo snake settles on
-#: its wheels), ``loop``, ``metrics`` (metrics and ``timeseries.npz``), ``figures`` (when
+#: run compiles or loads the kernels), ``govern`` (a governed scenario's loop with the governor
+#: in it, which fixes the clock), ``settle`` (the plant's reset: a MuJoCo snake settles on its
+#: wheels), ``loop``, ``metrics`` (metrics and ``timeseries.npz``), ``figures`` (when
 #: ``outputs.figures``), ``recording``. ``summary.json`` is written last, with signals deferred.
-PHASES = ("compile", "settle", "loop", "metrics", "figures", "recording")
+PHASES = ("compile", "govern", "settle", "loop", "metrics", "figures", "recording")
 #: The files snakectl writes into a run folder; a new run there removes them first.
 RUN_FILES = ("summary.json", "timeseries.npz", "recording.rrd", "video.mp4", *figures.FIGURE_FILES)
 _TMP = ".tmp"
@@ -606,6 +651,9 @@ def run_scenario(
                 out.rmdir()
             raise
         compile_s = time.perf_counter() - c0
+        if scen.governed:
+            phase("govern")
+            govern_scenario(scen)
         if on_start is not None:
             on_start()
         rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows if a < scen.duration]
@@ -674,6 +722,7 @@ def run_scenario(
             "time_scale": scen.time_scale,
             "clock": _clock(scen),
             "reference_conditioning": scen.conditioning(),
+            **_governor_summary(scen),
             "completed": result.completed,
             "stop_reason": result.stop_reason,
             "stop_message": result.stop_message,
@@ -733,6 +782,18 @@ def _clock(scen: Scenario) -> dict:
     put back on the paper's time axis."""
     t, tau = scen.clock.table()
     return {"t_s": t.tolist(), "paper_t_s": tau.tolist()}
+
+
+def _governor_summary(scen: Scenario) -> dict:
+    """The ``governor`` block of a governed run's summary: its settings and what it did."""
+    if not scen.governed:
+        return {}
+    return {
+        "governor": {
+            "settings": scen.spec.governor.model_dump(mode="json"),
+            **(scen.governor_facts or {}),
+        }
+    }
 
 
 def _perturbation_summary(scen: Scenario, plant) -> dict:

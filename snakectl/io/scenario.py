@@ -70,6 +70,15 @@ class Scenario:
         self.path = path
         self.spec = spec
         self.text = text
+        #: With ``governor.enabled``: the clock the governor built (set by
+        #: :func:`snakectl.io.run.govern_scenario`), and what it did.
+        self.governed_clock = None
+        self.governor_facts: dict | None = None
+
+    @property
+    def governed(self) -> bool:
+        """Whether the reference runs on an online governor's clock."""
+        return bool(self.spec.governor.enabled)
 
     @property
     def name(self) -> str:
@@ -87,17 +96,27 @@ class Scenario:
         return self.spec.time_scale
 
     @property
-    def clock(self) -> RunClock:
-        """The map between the run's time and the unscaled table's time (:class:`RunClock`)."""
+    def clock(self):
+        """The map between the run's time and the unscaled table's time (:class:`RunClock`; a
+        governed scenario: the governor's :class:`PiecewiseClock` once it has run, before that the
+        longest it can take, s_max throughout, which bounds the run for validation)."""
+        if self.governed_clock is not None:
+            return self.governed_clock
         spec = self.spec
+        if self.governed:
+            rows = spec.reference.rows
+            return RunClock([(r.t0, r.t1) for r in rows], [spec.governor.s_max] * len(rows))
         rows = spec.reference.rows
         scales = row_scales(self.time_scale, len(rows))
         return RunClock([(r.t0, r.t1) for r in rows], scales, spec.time_scale_ramp_s, spec.reference.blend_s)
 
     @property
     def first_scale(self) -> float:
-        """The slow-down of the first row (the only one when ``time_scale`` is a number)."""
-        return self.clock.scales[0]
+        """The slow-down of the first row (the only one when ``time_scale`` is a number; a
+        governed run starts at it)."""
+        if self.governed:
+            return float(self.spec.time_scale)
+        return float(self.clock.scales[0])
 
     @property
     def duration(self) -> float:
@@ -163,12 +182,20 @@ class Scenario:
         return Channel(p, self.dt, self.spec.seed)
 
     def reference(self) -> Reference:
-        """The reference on the run's time axis (times x s, velocities / s, slopes / s^2,
-        beta / s^2, with each row's s), which traces the same path as the unscaled one, with the
-        reference shape eta_r of (36) for the geometry the controller believes
-        (:meth:`believed_geometry`): it is part of the controller's design."""
+        """The reference on the run's time axis, which traces the same path as the unscaled one
+        (one s: times x s, velocities / s, slopes / s^2, beta / s^2; a per-row s or a governor:
+        the unscaled reference read on the run's clock), with the reference shape eta_r of (36)
+        for the geometry the controller believes (:meth:`believed_geometry`): it is part of the
+        controller's design."""
         length, gamma = self.believed_geometry()
+        if self.governed or self.governed_clock is not None:
+            return ClockedReference(self.paper_reference(), self.clock, self.first_scale)
         return self.spec.reference.build(gamma, self.time_scale, length, self.spec.time_scale_ramp_s)
+
+    def paper_reference(self) -> Reference:
+        """The unscaled reference (paper time), with its blends, for the believed geometry."""
+        length, gamma = self.believed_geometry()
+        return self.spec.reference.build(gamma, 1.0, length)
 
     def conditioning(self) -> dict:
         """The reference conditioning and how far it moves g_r from the unconditioned path over
@@ -179,9 +206,11 @@ class Scenario:
         if spec.blend_s == 0.0:
             return {**out, "g_r_position_deviation_max_m": 0.0, "g_r_heading_deviation_max_rad": 0.0}
         length, gamma = self.believed_geometry()
-        ref, plain = self.reference(), spec.unconditioned().build(gamma, self.time_scale, length)
+        ref = self.reference()
         if isinstance(ref, ClockedReference):  # the same path on the paper's clock
-            return {**out, **path_deviation(ref.paper, plain.paper, self.spec.duration)}
+            plain = spec.unconditioned().build(gamma, 1.0, length)
+            return {**out, **path_deviation(ref.paper, plain, self.spec.duration)}
+        plain = spec.unconditioned().build(gamma, self.time_scale, length)
         return {**out, **path_deviation(ref, plain, self.duration)}
 
     def initial_phi(self) -> np.ndarray:

@@ -18,6 +18,7 @@ from snakectl.core import registry
 from snakectl.core.spec import MAX_TIME_S, Pose, Rate, Spec, Vec2, bounded
 from snakectl.reference.spec import ReferenceSpecBase
 from snakectl.sim.channel import PerturbationSpec
+from snakectl.sim.governor import GovernorSpec
 from snakectl.sim.run import CONTROL_MODES
 from snakectl.sim.stop import StopSpec
 
@@ -161,6 +162,9 @@ class _ScenarioFields(Spec):
     (``reference.blend_s``), so that the joint-rate command does not step where s changes and the
     boundary is taken at the slower s (0: s steps at the row boundary).
     """
+    governor: GovernorSpec = GovernorSpec()
+    """An online reference governor: the reference's clock slows when the wheels' friction use nears a
+    budget (:mod:`snakectl.sim.governor`)."""
     initial: InitialSpec = InitialSpec()
     """Initial state."""
     perturbations: PerturbationSpec = PerturbationSpec()

@@ -186,6 +186,125 @@ class RunClock:
         return t, tau
 
 
+class PiecewiseClock:
+    """A clock whose rate r = dtau/dt = 1 / s is linear in run time between knots: the clock an
+    online governor builds period by period (:mod:`snakectl.sim.governor`), and, from its
+    knots, the same clock again for the run that records it.
+
+    Between knots t_j and t_{j+1} (T = t_{j+1} - t_j), r(t) = r_j + (r_{j+1} - r_j) u with
+    u = (t - t_j) / T, and tau(t) = tau_j + T (r_j u + (r_{j+1} - r_j) u^2 / 2): r is continuous
+    (the joint-rate command, about r times the unscaled one, does not step) and tau exact.
+    Past the last knot, r holds its last value.
+
+    Parameters
+    ----------
+    rows : sequence of (t0, t1)
+        The unscaled rows, paper s (for :attr:`row_times`).
+    s0 : float
+        The slow-down at t = 0.
+    """
+
+    def __init__(self, rows, s0: float):
+        self._rows_tau = np.asarray([rows[0][0]] + [r[1] for r in rows], dtype=float)
+        self._t = [0.0]
+        self._tau = [float(self._rows_tau[0])]
+        self._r = [1.0 / float(s0)]
+        self._arrays()
+
+    def _arrays(self):
+        self.t_knots = np.asarray(self._t)
+        self.tau_knots = np.asarray(self._tau)
+        self._rk = np.asarray(self._r)
+
+    @classmethod
+    def from_knots(cls, rows, t, s) -> PiecewiseClock:
+        """The clock through knots (t_j s, s_j) (t_0 = 0), built as :meth:`append` builds it."""
+        clock = cls(rows, s[0])
+        for t1, s1 in zip(t[1:], s[1:], strict=True):
+            clock.append(t1, s1)
+        return clock
+
+    def append(self, t_next: float, s_next: float) -> None:
+        """Extend the clock to run time ``t_next`` s, where the slow-down is ``s_next``."""
+        T = t_next - self._t[-1]
+        if not T > 0.0:
+            raise ValueError(f"a knot at t = {t_next} does not follow the last one ({self._t[-1]})")
+        r1 = 1.0 / float(s_next)
+        self._tau.append(self._tau[-1] + 0.5 * T * (self._r[-1] + r1))
+        self._t.append(float(t_next))
+        self._r.append(r1)
+        self._arrays()
+
+    @property
+    def uniform(self) -> bool:
+        """False: the slow-down varies."""
+        return False
+
+    @property
+    def scales(self) -> np.ndarray:
+        """The slow-down at each knot."""
+        return 1.0 / self._rk
+
+    @property
+    def ramps(self) -> np.ndarray:
+        """No ramps of :class:`RunClock`'s kind: shape (0, 2)."""
+        return np.empty((0, 2))
+
+    def _piece(self, t):
+        j = np.clip(np.searchsorted(self.t_knots, t, side="right") - 1, 0, None)
+        last = len(self._t) - 1
+        inside = j < last
+        jj = np.minimum(j, max(last - 1, 0))
+        return j, jj, inside
+
+    def paper_time(self, t):
+        """tau(t), s."""
+        t = np.asarray(t, dtype=float)
+        j, jj, inside = self._piece(t)
+        d = t - self.t_knots[j]
+        r0 = self._rk[j]
+        if len(self._t) < 2:
+            return self.tau_knots[j] + r0 * d
+        T = self.t_knots[jj + 1] - self.t_knots[jj]
+        slope = np.where(inside, (self._rk[jj + 1] - self._rk[jj]) / T, 0.0)
+        return self.tau_knots[j] + d * (r0 + 0.5 * slope * d)
+
+    def scale(self, t, limit="right"):
+        """s(t), continuous (``limit`` is accepted for :class:`RunClock`'s interface)."""
+        t = np.asarray(t, dtype=float)
+        j, jj, inside = self._piece(t)
+        if len(self._t) < 2:
+            return 1.0 / self._rk[j]
+        T = self.t_knots[jj + 1] - self.t_knots[jj]
+        slope = np.where(inside, (self._rk[jj + 1] - self._rk[jj]) / T, 0.0)
+        return 1.0 / (self._rk[j] + slope * (t - self.t_knots[j]))
+
+    def run_time(self, tau):
+        """t(tau), s: each piece's quadratic solved in its stable form."""
+        tau = np.asarray(tau, dtype=float)
+        last = len(self._t) - 1
+        j = np.clip(np.searchsorted(self.tau_knots, tau, side="right") - 1, 0, None)
+        jj = np.minimum(j, max(last - 1, 0))
+        q = tau - self.tau_knots[j]
+        r0 = self._rk[j]
+        if last < 1:
+            return self.t_knots[j] + q / r0
+        T = self.t_knots[jj + 1] - self.t_knots[jj]
+        a = np.where(j < last, 0.5 * (self._rk[jj + 1] - self._rk[jj]) / T, 0.0)
+        return self.t_knots[j] + 2.0 * q / (r0 + np.sqrt(np.maximum(r0 * r0 + 4.0 * a * q, 0.0)))
+
+    @property
+    def row_times(self) -> np.ndarray:
+        """The rows' boundaries in run time, s."""
+        out = self.run_time(self._rows_tau)
+        out[0] = 0.0
+        return out
+
+    def table(self, per_ramp: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """(t, tau) at the knots (``per_ramp``: for :class:`RunClock`'s interface)."""
+        return self.t_knots.copy(), self.tau_knots.copy()
+
+
 class ClockedReference:
     """A reference on the unscaled table's time read on a run's clock (:class:`RunClock`).
 
@@ -266,4 +385,4 @@ class ClockedStream:
         )
 
 
-__all__ = ["ClockedReference", "ClockedStream", "RunClock"]
+__all__ = ["ClockedReference", "ClockedStream", "PiecewiseClock", "RunClock"]

@@ -714,6 +714,17 @@ class MujocoPlant:
             float(self.spec.link_length),
         )
 
+    def slip_log_since(self, row: int) -> np.ndarray:
+        """The slip log's rows from ``row`` on (a copy; what an online reader has not seen yet)."""
+        rows = int(self._st[K.S_ROW])
+        if row >= rows:
+            return np.empty((0, self.layout.width))
+        b0, b1 = row // _BLOCK, (rows - 1) // _BLOCK
+        parts = [self._blocks[b] for b in range(b0, b1 + 1)]
+        full = np.concatenate(parts, axis=0) if len(parts) > 1 else parts[0]
+        off = b0 * _BLOCK
+        return full[row - off : rows - off].copy()
+
     def slip_log(self) -> np.ndarray:
         """The slip log so far, shape (rows, layout.width) (layout: :attr:`layout`)."""
         rows = int(self._st[K.S_ROW])
