@@ -346,7 +346,7 @@ def _cmd_compare(args) -> int:
 
 def _cmd_fastest(args) -> int:
     from snakectl.io.loading import load_scenario
-    from snakectl.study.fastest import Criteria, scenario_text, search_fastest
+    from snakectl.study.fastest import Criteria, scenario_text, search_fastest, split_heads
 
     scen = load_scenario(args.scenario, _overrides(args))  # refuses a bad file before any run
     if not getattr(scen.spec.plant, "keeps_slip_log", False):
@@ -392,6 +392,31 @@ def _cmd_fastest(args) -> int:
             ),
             f"give --head 0 (no split) or at least {max(blend, 0.0):g} s.",
         )
+    if scen.governed:
+        raise ScenarioError(
+            str(args.scenario),
+            "governor",
+            "fastest searches one slow-down per row, and the scenario's governor sets the slow-down itself.",
+            "search with --set governor.enabled=false.",
+        )
+    ramp = scen.spec.time_scale_ramp_s
+    if ramp > 0.0:
+        rows = [r for r in scen.spec.reference.rows if r.t0 < scen.spec.duration]
+        table = split_heads([{"t0": r.t0, "t1": r.t1, "v": list(r.v)} for r in rows], args.head)
+        need = blend + 2.0 * ramp  # a row between two others may hold a ramp at each end
+        short = [r for r in table[1:-1] if r["t1"] - r["t0"] < need - 1e-12]
+        if short:
+            r = short[0]
+            raise ScenarioError(
+                str(args.scenario),
+                "time_scale_ramp_s",
+                f"the row {r['t0']:g} - {r['t1']:g} s (paper time"
+                + (", after --head" if args.head else "")
+                + f") is shorter than reference.blend_s + 2 x time_scale_ramp_s = {need:g} s, which a row "
+                "may need when both its neighbours run at other slow-downs: the search would fail on it.",
+                "give a shorter time_scale_ramp_s or reference.blend_s"
+                + (", or a longer --head." if args.head else "."),
+            )
     name = scen.spec.name if scen.spec.name.endswith("_fast") else f"{scen.spec.name}_fast"
     out = Path(args.out or f"runs/{name}.yaml")
     if out.is_dir():

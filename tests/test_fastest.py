@@ -89,6 +89,10 @@ REFUSALS = [
     (["--head", "-1"], ["error in --head"]),
     (["--head", "0.1", "--set", "reference.blend_s=0.2"], ["blend_s", "--head"]),
     (["--out", "SCENARIO"], ["would replace it"]),
+    (
+        ["--set", "governor.enabled=true", "--set", "time_scale=8"],
+        ["key 'governor'", "sets the slow-down itself"],
+    ),
 ]
 
 
@@ -135,3 +139,14 @@ def test_ctrl_c_during_the_search_writes_nothing_and_says_so(tmp_path: Path):
     assert "Traceback" not in r.stdout + r.stderr, out
     assert "SIGINT during the search" in r.stderr and "nothing written" in r.stderr, out
     assert not (tmp_path / "fast.yaml").exists()
+
+
+def test_fastest_refuses_heads_too_short_for_the_ramps_before_any_run(tmp_path: Path):
+    """A head of 1 s cannot hold a 1 s blend and two 1 s ramps of the clock: refused before the
+    search starts, not after the runs that reach that row."""
+    slow = Path(__file__).resolve().parents[1] / "scenarios" / "paper_section5_mujoco_slow.yaml"
+    sets = ["--set", "reference.blend_s=1", "--set", "time_scale_ramp_s=1"]
+    r = cli(tmp_path, "fastest", str(slow), "--head", "1", *sets, "--progress", "none")
+    assert_exit(r, 2)
+    assert "key 'time_scale_ramp_s'" in r.stderr and "after --head" in r.stderr, shown(r)
+    assert "row 0 at" not in r.stderr  # no run was made

@@ -149,9 +149,44 @@ def test_a_governed_scenario_runs_headless_with_its_governor_in_the_summary(tmp_
         ({"time_scale": 2.0}, "outside [s_min, s_max]"),
         ({"governor.s_min": 40.0}, "s_min = 40 is larger than s_max = 32"),
         ({"perturbations.sensor_noise.bias.x": 0.01}, "simulated twice"),
+        ({"perturbations.pushes": [{"t_s": 10.0, "force_n": 5.0}]}, "timed on the run's clock"),
+        ({"time_scale_ramp_s": 1.0}, "time_scale_ramp_s: 0"),
+        ({"plant.slip_rate_hz": 5.0}, "less than once per governor period"),
     ],
 )
 def test_a_governor_it_cannot_run_is_refused(overrides, says):
     with pytest.raises(ScenarioError, match="governor") as err:
         load_scenario(SLOW, {"governor.enabled": True, "time_scale": 8.0, **overrides})
     assert says in str(err.value)
+
+
+def test_a_governor_needs_a_controller_that_can_change_its_time_scale():
+    """The open-loop undulation has no gains to follow the clock with: refused at loading, not
+    at the run's first step."""
+    undulation = ROOT / "scenarios" / "undulation_open_loop.yaml"
+    ov = {"governor.enabled": True, "time_scale": 8.0, "plant": {"type": "mujoco"}, "control_mode": "zoh"}
+    with pytest.raises(ScenarioError, match=r"key 'governor'.*rescale_time"):
+        load_scenario(undulation, ov)
+
+
+def test_a_clock_with_blends_and_two_ramps_in_a_row():
+    """Rows at s = 4, 1, 3, 2 with 1 s blends and 1 s ramps: the fast row 1 holds a ramp at each
+    end, each beside its blend window; every boundary (and its whole blend window) runs at the
+    slower neighbour's s; dtau/dt = 1 / s throughout; past a final ramp its end rate holds."""
+    from snakectl.reference.clock import RunClock
+
+    rows = [(0.0, 5.0), (5.0, 10.0), (10.0, 15.0), (15.0, 20.0)]
+    c = RunClock(rows, [4.0, 1.0, 3.0, 2.0], ramp_s=1.0, blend_s=1.0)
+    # 4 -> 1 ramps in row 1 after its blend half; 1 -> 3 in row 1 before the next; 3 -> 2 in row 3
+    np.testing.assert_allclose(c.paper_time(c.ramps), [[5.5, 6.5], [8.5, 9.5], [15.5, 16.5]], atol=1e-12)
+    for b, slower in ((5.0, 4.0), (10.0, 3.0), (15.0, 3.0)):
+        t = c.run_time(np.linspace(b - 0.5, b + 0.5, 11))
+        np.testing.assert_allclose(c.scale(t), slower, rtol=1e-12)
+    t = np.linspace(0.0, c.row_times[-1], 400_001)
+    h = t[1] - t[0]
+    tau = c.paper_time(t)
+    np.testing.assert_allclose((tau[2:] - tau[:-2]) / (2 * h), 1.0 / c.scale(t[1:-1]), atol=1e-7)
+    end = RunClock([(0.0, 5.0), (5.0, 6.0)], [4.0, 1.0], ramp_s=1.0)  # the last piece is a ramp
+    t_end = end.row_times[-1]
+    assert end.paper_time(t_end + 1.0) == pytest.approx(7.0, abs=1e-12)
+    assert end.scale(t_end + 1.0) == 1.0

@@ -291,6 +291,12 @@ def read_mapping(path, example: str = "scenarios/paper_section5.yaml") -> tuple[
     return p, text, data
 
 
+def _slip_rate(plant) -> float:
+    """How often a MuJoCo plant logs its wheels, Hz (``slip_rate_hz``; None: every physics step)."""
+    rate = plant.slip_rate_hz
+    return 1.0 / plant.timestep if rate is None else float(rate)
+
+
 def load_scenario(path, overrides: dict | None = None) -> Scenario:
     """Read, validate and check a scenario file.
 
@@ -541,6 +547,23 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
                 f"governor.period_s = {gov.period_s:g} s is shorter than a control period",
                 f"give at least {1.0 / spec.control_rate_hz:g} s",
             )
+        elif spec.perturbations.pushes:
+            why = (
+                "pushes are timed on the run's clock, which the governor sets as it goes: where on the "
+                "path a push lands would be the governor's doing",
+                "leave perturbations.pushes out of a governed scenario",
+            )
+        elif spec.time_scale_ramp_s > 0.0:
+            why = (
+                "time_scale_ramp_s shapes the steps of a time_scale list; the governor's clock has none",
+                "set time_scale_ramp_s: 0",
+            )
+        elif _slip_rate(spec.plant) * gov.period_s < 1.0 - 1e-9:
+            why = (
+                f"the plant samples the wheels at plant.slip_rate_hz = {_slip_rate(spec.plant):g} Hz, less "
+                f"than once per governor period ({gov.period_s:g} s): the governor would decide on nothing",
+                f"give plant.slip_rate_hz >= {1.0 / gov.period_s:g} or a longer governor.period_s",
+            )
         elif not gov.s_min <= float(spec.time_scale) <= gov.s_max:
             why = (
                 f"time_scale = {spec.time_scale:g}, where the governor starts, is outside [s_min, s_max] = "
@@ -576,13 +599,28 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             "use time_scale: 1, or give the controller's spec a time_scaled(s) method.",
         )
     controller = scen.build_controller()
-    if not scen.clock.uniform and not hasattr(controller, "rescale_time"):
+    varying = scen.governed or not scen.clock.uniform
+    compiled = controller.compiled() if varying and hasattr(controller, "compiled") else None
+    if varying and (
+        not hasattr(controller, "rescale_time") or (compiled is not None and not len(compiled.rate_slots))
+    ):
+        key = "governor" if scen.governed else "time_scale"
+        asks = "a governor" if scen.governed else "a per-row time_scale"
         raise ScenarioError(
             path,
-            "time_scale",
+            key,
             f"the {spec.controller.type} controller cannot change its time scale during a run (it has no "
-            "rescale_time method), which a per-row time_scale asks of it.",
-            "give one number for the whole run, or give the controller a rescale_time(ratio) method.",
+            "rescale_time method, or its compiled form names no rate_slots), which " + asks + " asks of it.",
+            "give one number for the whole run, or give the controller a rescale_time(ratio) method (and "
+            "its compiled form the rate_slots of its gains).",
+        )
+    if scen.governed and compiled is None:
+        raise ScenarioError(
+            path,
+            "governor",
+            f"the governor runs the compiled loop, and the {spec.controller.type} controller has no "
+            "compiled form.",
+            "use the tf controller, or governor.enabled: false.",
         )
     names = controller.signals.names
     clash = sorted(set(names[1:]) & set(RESERVED_COLUMNS))

@@ -104,11 +104,11 @@ def govern_scenario(scen: Scenario, on_period=None) -> None:
     seen = [plant.slip_log_since(0).shape[0]]  # the settled state's rows are not the loop's
     floor = scen.spec.governor.min_load * plant.weight_n / 6.0
 
-    def measure() -> tuple[float, float]:
+    def measure() -> tuple[float | None, float | None]:
         log = plant.slip_log_since(seen[0])
         seen[0] += log.shape[0]
         if not log.shape[0]:
-            return 0.0, 0.0
+            return None, None
         series = slip_series(log, plant.layout, plant.spec.wheel_radius, plant.wheel_friction)
         use, slip = series["friction_use"], float(np.abs(series["lateral"]).max())
         if np.isnan(use).any() or series["normal"].min() < floor:
@@ -151,7 +151,9 @@ def simulate_scenario(
     progress : callable, optional
         ``progress(k, n)``.
     n_steps : int, optional
-        Stop after this many control instants (default: the whole duration).
+        Stop after this many control instants (default: the whole duration; a governed scenario
+        is governed first, :func:`govern_scenario`, unless it was already or ``n_steps`` is
+        given, when it runs on its provisional clock, s_max throughout).
     on_phase : callable, optional
         ``on_phase(name)`` on entering ``settle`` (the plant's reset) and ``loop``.
     record_stride : int
@@ -778,8 +780,8 @@ def run_scenario(
 
 def _clock(scen: Scenario) -> dict:
     """The run's time against the unscaled table's at the row boundaries, and densely inside
-    the ramps of a varying slow-down (read by linear interpolation): how a time-scaled run is
-    put back on the paper's time axis."""
+    the ramps of a per-row slow-down (a governor's clock: at its knots, 0.1 s apart by default),
+    for linear interpolation: how a time-scaled run is put back on the paper's time axis."""
     t, tau = scen.clock.table()
     return {"t_s": t.tolist(), "paper_t_s": tau.tolist()}
 

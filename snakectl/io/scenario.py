@@ -164,7 +164,7 @@ class Scenario:
         """The controller's settings on the run's time axis (``time_scaled`` by the first row's s), believing
         the snake's geometry (:meth:`believed_geometry`) if its spec takes one."""
         c = self.spec.controller
-        s = self.first_scale  # a per-row time scale rescales the gains where it changes
+        s = self.first_scale  # a varying clock divides the gains by s(t) / s at every instant
         c = c if s == 1.0 else c.time_scaled(s)
         if hasattr(c, "believing"):
             length, gamma = self.believed_geometry()
@@ -181,7 +181,7 @@ class Scenario:
 
         return Channel(p, self.dt, self.spec.seed)
 
-    def reference(self) -> Reference:
+    def reference(self) -> Reference | ClockedReference:
         """The reference on the run's time axis, which traces the same path as the unscaled one
         (one s: times x s, velocities / s, slopes / s^2, beta / s^2; a per-row s or a governor:
         the unscaled reference read on the run's clock), with the reference shape eta_r of (36)

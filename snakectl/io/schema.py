@@ -153,8 +153,9 @@ class _ScenarioFields(Spec):
     time_scale: _Scale | Annotated[list[_Scale], Field(min_length=1)] = 1.0
     """Slow the scenario by s (1 <= s <= 1000) along the same path: duration and row times x s,
     velocities / s, ramp slopes / s^2, gains k_g, k_eta / s, beta / s^2; ``control_rate_hz`` is not
-    scaled. A list gives one s per row of the reference table: each row is stretched by its own s,
-    the reference continuous where s changes, the gains following s at every instant.
+    scaled. A list gives one s per row of the reference table: each row is stretched by its own s
+    (and the ramps of ``time_scale_ramp_s``), the reference continuous where s changes, the gains
+    following s at every instant. With ``governor.enabled``: the s the run starts at.
     """
     time_scale_ramp_s: bounded(0.0, MAX_TIME_S, lo_open=False) = 0.0
     """With a ``time_scale`` list: paper seconds over which the slow-down passes from one row's s to

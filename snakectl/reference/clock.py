@@ -137,7 +137,9 @@ class RunClock:
             ra, rb = 1.0 / self._s0[j], 1.0 / self._s1[j]
             T = self.t_knots[j + 1] - self.t_knots[j]
             _, W = _w(np.clip(dt / T, 0.0, 1.0))
-            ramped = self.tau_knots[j] + T * (ra * dt / T + (rb - ra) * W)
+            # past a ramp that ends the clock, the rate it ends at holds
+            inside = T * (ra * np.minimum(dt, T) / T + (rb - ra) * W)
+            ramped = self.tau_knots[j] + inside + rb * np.maximum(dt - T, 0.0)
             tau = np.where(self._ramp[j], ramped, tau)
         return tau
 
@@ -312,7 +314,7 @@ class ClockedReference:
     ----------
     reference : Reference
         The unscaled reference (paper time), with its blends.
-    clock : RunClock
+    clock : RunClock or PiecewiseClock
     s_first : float
         The slow-down the controller was built for (the first row's): the samples' ``ratio``
         is s(t) / s_first, the factor the controller's gains are divided by.

@@ -58,7 +58,8 @@ class GovernorSpec(Spec):
     s_max: Annotated[float, Field(ge=1.0, le=1000.0)] = 32.0
     """The slowest, s_max <= 1000."""
     period_s: bounded(0.0, 100.0) = 0.1
-    """Governor period, run s (a whole number of control periods, at least one)."""
+    """Governor period, run s (rounded to a whole number of control periods, at least one; the plant's
+    ``slip_rate_hz`` must sample every period)."""
     double_s: bounded(0.0, 1e4) = 0.5
     """Run seconds over which s doubles while the friction use stays over the budget."""
     halve_s: bounded(0.0, 1e4) = 8.0
@@ -79,13 +80,16 @@ class Governor:
     spec : GovernorSpec
     s0 : float
         The slow-down at the start.
+    period : float, optional
+        The period as run, s (``period_s`` rounded to the control grid).
     """
 
-    def __init__(self, spec: GovernorSpec, s0: float):
+    def __init__(self, spec: GovernorSpec, s0: float, period: float | None = None):
         self.spec = spec
         self.s = float(s0)
-        self._up = 2.0 ** (spec.period_s / spec.double_s)
-        self._down = 2.0 ** (-spec.period_s / spec.halve_s)
+        period = spec.period_s if period is None else float(period)
+        self._up = 2.0 ** (period / spec.double_s)
+        self._down = 2.0 ** (-period / spec.halve_s)
 
     def over(self, use: float, slip: float) -> bool:
         """Whether a period's largest friction use (inf: a wheel unloaded or without contact) and
@@ -93,10 +97,13 @@ class Governor:
         sp = self.spec
         return use > sp.friction_budget or (sp.slip_budget_m_s > 0.0 and slip > sp.slip_budget_m_s)
 
-    def next_scale(self, use: float, slip: float = 0.0) -> float:
+    def next_scale(self, use: float | None, slip: float = 0.0) -> float:
         """The slow-down at the end of the coming period, from the last period's measurements
-        (:meth:`over`); under ``relax_below`` x both budgets it relaxes towards s_min."""
+        (:meth:`over`); under ``relax_below`` x both budgets it relaxes towards s_min; None (no
+        measurement in the period): kept."""
         sp = self.spec
+        if use is None:
+            return self.s
         if self.over(use, slip):
             self.s = min(sp.s_max, self.s * self._up)
         elif use < sp.relax_below * sp.friction_budget and (
@@ -139,8 +146,9 @@ def govern(
     end_tau : float
         Paper time at which the run ends, s.
     measure : callable
-        ``measure()``: (the largest friction use over all wheels since the last call, inf for a
-        wheel unloaded or without contact; the largest lateral slip speed of a wheel, m/s).
+        ``measure()``: (the largest friction use over all wheels in the samples since the last
+        call, inf for a wheel unloaded or without contact; the largest lateral slip speed of a
+        wheel, m/s), or (None, None) when no sample came.
     margin : float
         ``stop.singular_margin``, rad.
     on_period : callable, optional
@@ -152,15 +160,16 @@ def govern(
     clock : PiecewiseClock
         Covering ``end_tau`` (held at its last rate after a stop).
     facts : dict
-        ``periods``, ``s_max_reached``, ``s_min_reached``, ``periods_over_budget``, and ``stopped``
-        (the loop's stop message, or None).
+        ``periods``, ``period_instants``, ``s_max_reached`` and ``s_min_reached`` (over the run,
+        to ``end_tau``), ``periods_over_budget``, and ``stopped`` (the loop's stop message, if it
+        stopped before ``end_tau``, or None).
     """
     from snakectl.sim.run import initial_observation
 
     m = max(1, round(spec.period_s / dt))
     clock = PiecewiseClock(rows, s0)
     ref = ClockedReference(paper, clock, s0)
-    gov = Governor(spec, s0)
+    gov = Governor(spec, s0, m * dt)
     clock.append(m * dt, s0)  # the first period, before anything was measured, at s0
     obs, _ = initial_observation(plant, ref)
     controller.reset(obs)
@@ -168,8 +177,7 @@ def govern(
     stream = ClockedStream(ref)
     width = controller.signals.size
     state, ctrl = np.empty((m, STATE_SIZE)), np.empty((m, width))
-    j, over, stopped = 0, 0, None
-    s_seen = [s0]
+    j, over, stopped, t_stop = 0, 0, None, np.inf
     heard = len(signals.received())
     while True:
         signals.raise_if_received(heard)  # a stop signal ends the governing too
@@ -179,24 +187,28 @@ def govern(
             k, why = plant.run_compiled(kernel, samples, dt, margin, k, state, ctrl, False)
             if why is not None:
                 stopped = why.message
+                t_stop = (j * m + k) * dt
         if on_period is not None:
             on_period(j * m, state[:k], ctrl[:k])
         j += 1
         if stopped is not None or clock.tau_knots[-1] >= end_tau:
             break
         use, slip = measure()
-        over += gov.over(use, slip)
-        s = gov.next_scale(use, slip)
-        s_seen.append(s)
-        clock.append((j + 1) * m * dt, s)
+        over += use is not None and gov.over(use, slip)
+        clock.append((j + 1) * m * dt, gov.next_scale(use, slip))
     if clock.tau_knots[-1] < end_tau:  # after a stop: the rest at the last rate
         t_last, r_last = clock.t_knots[-1], 1.0 / clock.scales[-1]
         clock.append(t_last + (end_tau - clock.tau_knots[-1]) / r_last + m * dt, clock.scales[-1])
+    t_end = float(clock.run_time(end_tau))
+    if stopped is not None and t_stop > t_end:  # in the tail of the last period, past the run
+        stopped = None
+    inside = clock.t_knots <= t_end
+    s_run = np.append(clock.scales[inside], clock.scale(t_end))
     facts = {
         "periods": j,
         "period_instants": m,
-        "s_max_reached": float(max(s_seen)),
-        "s_min_reached": float(min(s_seen)),
+        "s_max_reached": float(s_run.max()),
+        "s_min_reached": float(s_run.min()),
         "periods_over_budget": int(over),
         "stopped": stopped,
     }
