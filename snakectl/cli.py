@@ -37,6 +37,7 @@ import hashlib
 import importlib
 import importlib.util
 import itertools
+import math
 import shlex
 import sys
 import traceback
@@ -295,7 +296,8 @@ def _cmd_validate(args) -> int:
             continue
         print(
             f"{p}: valid ({scen.spec.name}: {scen.spec.plant.type} plant, {scen.spec.controller.type} "
-            f"controller, {scen.duration:g} s, {len(scen.spec.expect)} expectations)"
+            f"controller, {'at most ' if scen.governed else ''}{scen.duration:g} s"
+            f"{' (the governor sets it)' if scen.governed else ''}, {len(scen.spec.expect)} expectations)"
         )
     return status
 
@@ -360,7 +362,7 @@ def _cmd_fastest(args) -> int:
         ladder = sorted({float(x) for x in args.ladder.split(",")})
     except ValueError:
         ladder = []
-    if not ladder or ladder[0] < 1.0 or ladder[-1] > 1000.0:
+    if not ladder or not all(math.isfinite(x) for x in ladder) or ladder[0] < 1.0 or ladder[-1] > 1000.0:
         raise ScenarioError(
             "--ladder",
             None,
@@ -379,14 +381,14 @@ def _cmd_fastest(args) -> int:
             "give e.g. --friction-budget 0.9, or leave it out.",
         )
     blend = scen.spec.reference.blend_s
-    if args.head < 0.0 or (args.head > 0.0 and blend > args.head + 1e-12):
+    if not math.isfinite(args.head) or args.head < 0.0 or (args.head > 0.0 and blend > args.head + 1e-12):
         raise ScenarioError(
             "--head",
             None,
             f"--head {args.head:g} s: "
             + (
-                "the head split off each row cannot be negative."
-                if args.head < 0.0
+                "the head split off each row must be a number of paper seconds >= 0."
+                if not (math.isfinite(args.head) and args.head >= 0.0)
                 else f"the heads would be shorter than the scenario's reference.blend_s = {blend:g} s, and "
                 "two blends would overlap in each."
             ),

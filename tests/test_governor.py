@@ -147,7 +147,7 @@ def test_a_governed_scenario_runs_headless_with_its_governor_in_the_summary(tmp_
         ({"plant": {"type": "kinematic"}, "control_mode": "continuous"}, "does not measure"),
         ({"governor.period_s": 1e-4}, "shorter than a control period"),
         ({"time_scale": 2.0}, "outside [s_min, s_max]"),
-        ({"governor.s_min": 40.0}, "s_min = 40 is larger than s_max = 32"),
+        ({"governor.s_min": 40.0}, "governor.s_min = 40 is larger than governor.s_max = 32"),
         ({"perturbations.sensor_noise.bias.x": 0.01}, "simulated twice"),
         ({"perturbations.pushes": [{"t_s": 10.0, "force_n": 5.0}]}, "timed on the run's clock"),
         ({"time_scale_ramp_s": 1.0}, "time_scale_ramp_s: 0"),

@@ -522,8 +522,14 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
         )
     gov = spec.governor
     if gov.enabled:
-        why = None
-        if not isinstance(spec.time_scale, (int, float)):
+        why, key = None, "governor"
+        if gov.s_min > gov.s_max:
+            why = (
+                f"governor.s_min = {gov.s_min:g} is larger than governor.s_max = {gov.s_max:g}",
+                "give s_min <= s_max (the fastest slow-down, then the slowest)",
+            )
+            key = "governor.s_min"
+        elif not isinstance(spec.time_scale, (int, float)):
             why = (
                 "the governor sets the slow-down itself; time_scale is the one it starts at",
                 "give one number",
@@ -545,8 +551,10 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
         elif gov.period_s < 1.0 / spec.control_rate_hz - 1e-12:
             why = (
                 f"governor.period_s = {gov.period_s:g} s is shorter than a control period",
-                f"give at least {1.0 / spec.control_rate_hz:g} s",
+                f"give at least {max(1.0 / spec.control_rate_hz, 1.0 / _slip_rate(spec.plant)):g} s (a "
+                "control period, and a sample of the slip log)",
             )
+            key = "governor.period_s"
         elif spec.perturbations.pushes:
             why = (
                 "pushes are timed on the run's clock, which the governor sets as it goes: where on the "
@@ -564,6 +572,7 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
                 f"than once per governor period ({gov.period_s:g} s): the governor would decide on nothing",
                 f"give plant.slip_rate_hz >= {1.0 / gov.period_s:g} or a longer governor.period_s",
             )
+            key = "governor.period_s"
         elif not gov.s_min <= float(spec.time_scale) <= gov.s_max:
             why = (
                 f"time_scale = {spec.time_scale:g}, where the governor starts, is outside [s_min, s_max] = "
@@ -571,7 +580,7 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
                 "give a time_scale between them",
             )
         if why is not None:
-            raise ScenarioError(path, "governor", why[0] + ".", why[1] + ".")
+            raise ScenarioError(path, key, why[0] + ".", why[1] + ".")
     try:
         scen.clock  # noqa: B018  (the ramps of the slow-down fit their rows)
     except ValueError as exc:

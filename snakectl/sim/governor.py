@@ -28,7 +28,7 @@ from __future__ import annotations
 from typing import Annotated
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field
 
 from snakectl.core import signals
 from snakectl.core.spec import Spec, bounded
@@ -64,12 +64,6 @@ class GovernorSpec(Spec):
     """Run seconds over which s doubles while the friction use stays over the budget."""
     halve_s: bounded(0.0, 1e4) = 8.0
     """Run seconds over which s halves while it stays under ``relax_below`` x the budget."""
-
-    @model_validator(mode="after")
-    def _ordered(self):
-        if self.s_min > self.s_max:
-            raise ValueError(f"s_min = {self.s_min:g} is larger than s_max = {self.s_max:g}")
-        return self
 
 
 class Governor:

@@ -102,6 +102,8 @@ class Schedule:
     ramp_s, blend_s : float
         The scenario's ``time_scale_ramp_s`` and ``reference.blend_s`` (the ramps of the clock
         change the rows' run times).
+    duration : float or None
+        The scenario's ``duration``, paper s (the last row counts up to it); None: the table's end.
     """
 
     table: list[dict]
@@ -112,11 +114,16 @@ class Schedule:
     final: dict | None = None
     ramp_s: float = 0.0
     blend_s: float = 0.0
+    duration: float | None = None
 
     def _row_run_times(self) -> np.ndarray:
-        """Each row's simulated time, s, on the schedule's clock."""
+        """Each row's simulated time up to the scenario's ``duration``, s, on the schedule's clock."""
         rows = [(r["t0"], r["t1"]) for r in self.table]
-        return np.diff(RunClock(rows, self.factors, self.ramp_s, self.blend_s).row_times)
+        clock = RunClock(rows, self.factors, self.ramp_s, self.blend_s)
+        if self.duration is None or self.duration >= rows[-1][1]:
+            return np.diff(clock.row_times)
+        bounds = np.minimum([rows[0][0]] + [r[1] for r in rows], self.duration)
+        return np.diff(clock.run_time(bounds))
 
     @property
     def run_time_s(self) -> float:
@@ -277,7 +284,9 @@ def search_fastest(
     final = None
     if stuck is None:
         final = last.summary
-    return Schedule(table, chosen, stuck is None, stuck, trials, final, base.spec.time_scale_ramp_s, blend)
+    return Schedule(
+        table, chosen, stuck is None, stuck, trials, final, base.spec.time_scale_ramp_s, blend, duration
+    )
 
 
 class _NoAliases(yaml.SafeDumper):
