@@ -150,3 +150,16 @@ def test_fastest_refuses_heads_too_short_for_the_ramps_before_any_run(tmp_path: 
     assert_exit(r, 2)
     assert "key 'time_scale_ramp_s'" in r.stderr and "after --head" in r.stderr, shown(r)
     assert "row 0 at" not in r.stderr  # no run was made
+
+
+def test_the_schedules_run_time_counts_the_last_row_up_to_the_duration():
+    """A scenario shortened by ``duration`` runs its last row only to there: the table of where
+    the time goes (and the written duration bound) says so, ramps of the clock included."""
+    from snakectl.study.fastest import Schedule
+
+    table = [{"t0": 0.0, "t1": 5.0}, {"t0": 5.0, "t1": 13.0}, {"t0": 13.0, "t1": 21.0}]
+    full = Schedule(table, [4.0, 4.0, 8.0], True, None)
+    assert full.run_time_s == 5 * 4 + 8 * 4 + 8 * 8
+    short = Schedule(table, [4.0, 4.0, 8.0], True, None, ramp_s=1.0, blend_s=1.0, duration=8.0)
+    assert short.run_time_s == pytest.approx(20.0 + 3 * 4.0)
+    assert [r["run_time_s"] for r in short.rows_report()] == pytest.approx([20.0, 12.0, 0.0])
