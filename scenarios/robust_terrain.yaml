@@ -45,6 +45,8 @@ outputs:
 expect:
   - {metric: completed, equals: true}
   - {metric: z_norm_max, max: 0.75, note: "measured 0.683 (0.049 on the flat floor)"}
-  - {metric: position_error_max_m, max: 1.06, note: "measured 0.963"}
+  # on a floor where the snake rests on three of six wheels the run is chaotic: the last bits of a
+  # MuJoCo build move this figure as much as a new terrain draw does, so its bound covers the draws
+  - {metric: position_error_max_m, max: 1.7, note: "seed 0: 0.963 (MuJoCo 4.1, znver3), 1.008 (4.1, Xeon), 1.196 (4.2, Xeon); seeds 0, 2, 3, 5, 6 on 4.2: 0.87 to 1.55 (seeds 1, 4, 7 roll away while settling)"}
   - {metric: slip.liftoff_fraction_max, min: 0.3, note: "measured 0.608 (0 on the flat floor)"}
   - {metric: slip.worst_wheel_lateral_rms_pct, min: 5.0, note: "measured 32.4 (0.014 flat)"}

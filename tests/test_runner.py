@@ -135,11 +135,18 @@ def test_a_run_whose_controller_diverges_ends_with_a_summary(tmp_path):
     ts = np.load(tmp_path / "run" / "timeseries.npz")
     sig = ts["sigma_min_H"]
     # where the divergence first shows among the recorded samples depends on the CPU's last bits
-    # (on some, alpha overflows; on others the commands do first): the margins are NaN exactly
-    # where alpha is not finite, and the same rows forced non-finite give NaN there and nothing else
-    bad = ~np.isfinite(ts["alpha"]).all(axis=1)
+    # and the libraries' builds (on some, alpha overflows; on others the commands do first, and
+    # the last sample's alpha is finite but far off S^1 x SO(3), Q ~ 1e11): the margins are NaN
+    # wherever alpha is not finite, finite wherever alpha is a finite point of S^1 x SO(3), and
+    # NaN elsewhere only where alpha has left SO(3)
+    alpha_all = ts["alpha"]
+    bad = ~np.isfinite(alpha_all).all(axis=1)
+    q = np.where(bad[:, None], 0.0, alpha_all)[:, 1:].reshape(-1, 3, 3)
+    off = np.abs(np.einsum("kji,kjl->kil", q, q) - np.eye(3)).max(axis=(1, 2)) > 1e-6
     assert np.isfinite(sig[:10]).all()
-    np.testing.assert_array_equal(np.isnan(sig), bad)
+    assert np.isnan(sig[bad]).all()
+    assert np.isfinite(sig[~bad & ~off]).all()
+    assert not (np.isnan(sig) & ~bad & ~off).any()
     alpha = ts["alpha"][:20].copy()
     alpha[5] = np.inf
     alpha[7, 3] = np.nan
