@@ -2,7 +2,7 @@
 
 The package is layered, lower layers knowing nothing of higher ones::
 
-    core, lie  <  kinematics  <  control, reference  <  plants  <  sim  <  analysis  <  io  <  study  <  cli
+    core, lie < kinematics < control, reference < plants < sim < analysis < io < study, envs < cli
 
 The names below are the public way in for scripts and extensions (``docs/extending.md``); they
 are loaded on first use, so that importing a low layer does not import the high ones.

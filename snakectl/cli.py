@@ -7,7 +7,9 @@ schema; ``snakectl tf-check SCENARIO...`` prints the transversality certificate 
 reference shapes a scenario visits; ``snakectl view SCENARIO [--speed S]`` runs a MuJoCo
 scenario live in MuJoCo's viewer (a display needed; without one, exit 2 with where to look
 instead); ``snakectl compare RUN_DIR... [--out DIR]`` overlays run folders in figures and one
-recording file; ``snakectl --version`` prints the package's version.
+recording file; ``snakectl episode SCENARIO [--policy tf|random] [--out DIR]`` runs a MuJoCo
+scenario as an environment episode (:mod:`snakectl.envs`) under the TF law or random actions and
+writes its run folder; ``snakectl --version`` prints the package's version.
 ``--plugin MODULE`` (any command, repeatable) imports a module or a ``.py`` file first, so that
 the components it registers can be named in scenarios (``docs/extending.md``).
 
@@ -280,6 +282,46 @@ def _cmd_run(args) -> int:
 
 def _cmd_check(args) -> int:
     return _run_all(args, check=True)
+
+
+def _cmd_episode(args) -> int:
+    """One environment episode under a policy, written as a run folder."""
+    import snakectl.envs as envs
+    from snakectl.io.errors import RunWriteError as _WriteError
+
+    if args.scale is not None and args.policy != "random":
+        raise ScenarioError(
+            "--scale", None, "--scale sets the random policy's range.", "drop it, or use --policy random."
+        )
+    env = envs.load(args.scenario, **_overrides(args))
+    scen = env.task.scenario
+    if args.policy == "tf":
+        policy = envs.tf_policy(env)
+    else:
+        scale = 1.0 if args.scale is None else args.scale
+        if not 0.0 < scale <= 1.0:
+            raise ScenarioError(
+                "--scale", None, f"the share of the action range is {scale:g}.", "give one in (0, 1]."
+            )
+        policy = envs.random_policy(env, seed=args.seed, scale=scale)
+    out = Path(args.out) if args.out else Path("runs") / f"{scen.spec.name}-episode-{args.policy}"
+    bar = _Progress(f"{scen.spec.name} ({args.policy} policy)", args.progress)
+    n0 = len(signals.received())
+    try:
+        outcome = envs.record_episode(env, policy, out, progress=bar)
+    except _WriteError as exc:
+        bar.done()
+        print(exc.message, file=sys.stderr)
+        return exc.status
+    bar.done()
+    s = outcome.summary
+    ep = s["episode"]
+    tail = f"{ep['actions']} actions of the {ep['policy']} policy, return {ep['return']:.6g}"
+    print(f"{_report(scen, s, out)}; {tail}", flush=True)
+    got = signals.received()[n0:]
+    if got:
+        return signals.exit_status(got[0])
+    return EXIT_OK if s["completed"] else EXIT_RUN_STOPPED
 
 
 def _cmd_validate(args) -> int:
@@ -997,6 +1039,28 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--plant", metavar="TYPE", help=argparse.SUPPRESS)
     _add_common(f)
     f.set_defaults(func=_cmd_fastest)
+    ep = sub.add_parser(
+        "episode",
+        help="run a MuJoCo scenario as an environment episode under a policy and write its run folder",
+    )
+    ep.add_argument("scenario", help="scenario YAML file (a MuJoCo plant)")
+    ep.add_argument(
+        "--policy",
+        choices=("tf", "random"),
+        default="tf",
+        help="the TF law (default) or uniform random actions",
+    )
+    ep.add_argument("--seed", type=int, default=0, help="seed of the random policy (default 0)")
+    ep.add_argument(
+        "--scale", type=float, help="share of the action range the random policy draws from (default 1)"
+    )
+    ep.add_argument("--out", help="run folder (default runs/NAME-episode-POLICY)")
+    ep.add_argument("--plant", metavar="TYPE", help="run on this plant (an episode needs mujoco)")
+    ep.add_argument(
+        "--progress", choices=("bar", "lines", "none"), help="progress on stderr (default: bar on a terminal)"
+    )
+    _add_common(ep)
+    ep.set_defaults(func=_cmd_episode)
     cm = sub.add_parser("compare", help="overlay run folders in figures and one recording file")
     cm.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run folders written by snakectl run")
     cm.add_argument("--out", help="folder for the comparison (default runs/compare)")

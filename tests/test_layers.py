@@ -3,7 +3,7 @@
 Every module belongs to a layer (its first sub-package under ``snakectl``); it may import from its
 own layer and from lower ones only. The order is the one of the README's layout section::
 
-    core, lie < kinematics < control, reference < plants < sim < analysis < io < study < cli
+    core, lie < kinematics < control, reference < plants < sim < analysis < io < study, envs < cli
 """
 
 import ast
@@ -25,6 +25,7 @@ LAYERS = {
     "analysis": 5,
     "io": 6,
     "study": 7,
+    "envs": 7,
     "cli": 8,
 }
 #: The package's front door (it loads the public names lazily, from every layer).

@@ -597,7 +597,13 @@ ARTIFACTS = ("all", "failed", "none")
 
 
 def run_scenario(
-    scen: Scenario, out_dir, progress=None, on_start=None, on_phase=None, artifacts: str = "all"
+    scen: Scenario,
+    out_dir,
+    progress=None,
+    on_start=None,
+    on_phase=None,
+    artifacts: str = "all",
+    loop=None,
 ) -> RunOutcome:
     """Run a scenario and write its run folder.
 
@@ -617,6 +623,11 @@ def run_scenario(
         Which runs write the recording and the figures (``outputs.figures``): every run, only a
         run that did not complete (a study keeps what explains a failure), or none; the summary
         and the time series are always written.
+    loop : callable, optional
+        Runs the closed loop in place of :func:`simulate_scenario`, with its keywords
+        (``progress``, ``on_phase``, ``record_stride``, ``on_chunk``) and its four results: an
+        environment episode (:func:`snakectl.envs.record_episode`). Its ``facts`` attribute, a
+        dict, goes into the summary as ``episode``.
 
     Returns
     -------
@@ -667,7 +678,7 @@ def run_scenario(
             pushes=[push.window(scen.dt) for push in scen.spec.perturbations.pushes],
             dt=scen.dt,
         )
-        result, init, plant, controller = simulate_scenario(
+        result, init, plant, controller = (simulate_scenario if loop is None else loop)(
             scen,
             progress=progress,
             on_phase=phase,
@@ -725,6 +736,7 @@ def run_scenario(
             "clock": _clock(scen),
             "reference_conditioning": scen.conditioning(),
             **_governor_summary(scen),
+            **({} if loop is None else {"episode": dict(getattr(loop, "facts", {}))}),
             "completed": result.completed,
             "stop_reason": result.stop_reason,
             "stop_message": result.stop_message,

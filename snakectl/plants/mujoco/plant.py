@@ -240,6 +240,7 @@ class MujocoPlant:
         self._push_steps = np.zeros(len(self._pushes), dtype=np.int64)
         self._control_dt: float | None = None
         self.data = mujoco.MjData(self.model)
+        self._warning_counts = self.data.warning.number
         self.index = snake_index(self.model)
         self.gamma = float(gamma)
         self.timestep = float(self.model.opt.timestep)
@@ -248,6 +249,7 @@ class MujocoPlant:
         rate = self.spec.slip_rate_hz
         self._log_stride = 1 if rate is None else max(1, round(1.0 / (rate * self.timestep)))
         self._blocks: list[np.ndarray] = []
+        self._phys: tuple | None = None
         self.time = 0.0
         self._up_cos = math.cos(self.spec.tilt_limit_rad)
         #: a wheel carrying less than 1 % of its static share of the weight counts as lifted off
@@ -359,6 +361,7 @@ class MujocoPlant:
             st[K.S_R1], st[K.S_R2] = phi0
         self._iv, self._fv, self._st = iv, fv, st
         self._lifted = np.zeros(6, dtype=np.int64)
+        self._phys = None
         self._blocks = [np.empty((_BLOCK, self.layout.width))]
         self._blocks[0][0] = self.snapshot_row()
         st[K.S_ROW] = 1.0
@@ -372,9 +375,14 @@ class MujocoPlant:
 
     def _physics_state(self) -> tuple:
         """What every physics kernel takes, in its order: the raw model and data pointers, the
-        MjData arrays it reads and writes, the plant's layout and state, the current log block."""
+        MjData arrays it reads and writes, the plant's layout and state, the current log block
+        (built again only when the block or the state arrays change: the arrays are views of one
+        MjData, and an environment steps the plant from Python at every control instant)."""
+        cached = self._phys
+        if cached is not None and cached[-1] is self._blocks[-1] and cached[9] is self._st:
+            return cached
         d = self.data
-        return (
+        self._phys = (
             self.model._address,
             d._address,
             d.qpos,
@@ -388,6 +396,7 @@ class MujocoPlant:
             self._lifted,
             self._blocks[-1],
         )
+        return self._phys
 
     def _check_settled_upright(self) -> None:
         """Refuse a perturbed snake that tipped over while settling (a payload high up, a steep
@@ -463,10 +472,21 @@ class MujocoPlant:
         self.time = self._steps * self.timestep
 
     def step(self, phi_dot_cmd, dt) -> None:
-        n = physics_substeps(dt, self.timestep)
+        self.hold(phi_dot_cmd, physics_substeps(dt, self.timestep), dt)
+
+    def hold(self, phi_dot_cmd, n: int, dt: float) -> None:
+        """Hold the joint-rate command (rad/s, shape (2,)) for n physics steps, the pushes
+        placed on the control instants of period dt (s); :meth:`step` is ``hold`` for one period.
+
+        Raises
+        ------
+        PlantError
+            If the plant cannot continue (tipped over, non-finite, a MuJoCo warning).
+        """
         self._control_dt = float(dt)
-        self._physics(n, float(phi_dot_cmd[0]), float(phi_dot_cmd[1]), self.push_schedule(dt))
-        self._check_warnings(f"t = {self.time:.4f} s")
+        self._physics(int(n), float(phi_dot_cmd[0]), float(phi_dot_cmd[1]), self.push_schedule(dt))
+        if self._warning_counts.any():
+            self._check_warnings(f"t = {self.time:.4f} s")
 
     def run_compiled(
         self, controller: CompiledController, ref, dt, margin, k, state_out, ctrl_out, final=True
@@ -599,6 +619,8 @@ class MujocoPlant:
 
     # -- diagnostics ----------------------------------------------------------------------------
     def _check_warnings(self, when: str) -> None:
+        if not self._warning_counts.any():  # a live view of MjData's counters: the common case is one call
+            return
         for i in range(int(mujoco.mjtWarning.mjNWARNING)):
             if self.data.warning[i].number:
                 name = mujoco.mjtWarning(i).name

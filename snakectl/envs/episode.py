@@ -1,0 +1,149 @@
+"""An environment episode as a snakectl run folder: :func:`record_episode`.
+
+The episode runs inside :func:`snakectl.io.run.run_scenario` in place of the native loop, with
+the same recorder, online metrics, slip validation, figures and Rerun recording: a policy's
+episode and the TF law's native run are read with the same tools (``snakectl compare``,
+``snakectl check``). The summary's ``episode`` block names the policy and gives its return.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from snakectl.control.base import CMD
+from snakectl.core import signals
+from snakectl.core.stop import Stop
+from snakectl.envs.policies import dm_environment
+from snakectl.io.run import RunOutcome, run_scenario
+from snakectl.plants.base import M_G, M_PHI, STATE_SIZE
+from snakectl.sim.record import Recorder
+from snakectl.sim.result import RunResult
+from snakectl.sim.stop import interrupted_stop, non_finite_stop, shape_stop
+
+
+class EpisodeLoop:
+    """One episode of ``env`` under ``policy``, with :func:`~snakectl.io.run.simulate_scenario`'s
+    interface (what :func:`run_scenario` calls as its ``loop``).
+
+    Parameters
+    ----------
+    env : dm_control Environment or Gymnasium env
+        Made by :func:`snakectl.envs.load` (or ``gymnasium.make("snakectl/Tracking-v0")``).
+    policy : Policy
+        A callable of a ``TimeStep`` with ``signals`` and ``output``
+        (:class:`~snakectl.envs.policies.Policy`).
+
+    Attributes
+    ----------
+    facts : dict
+        After the episode: ``policy``, ``return`` (the sum of the rewards), ``actions``.
+    """
+
+    def __init__(self, env, policy):
+        self.env = dm_environment(env)
+        self.policy = policy
+        self.facts: dict = {}
+
+    def __call__(self, scen, progress=None, on_phase=None, record_stride=1, on_chunk=None):
+        env, task = self.env, self.env.task
+        if on_phase is not None:
+            on_phase("settle")
+        self._ts = env.reset()
+        if on_phase is not None:
+            on_phase("loop")
+        n = task.n_steps
+        recorder = Recorder(record_stride, n)
+        self._return, self._actions, self._initial = 0.0, 0, None
+        why, k0, wall = None, 0, 0.0
+        heard = len(signals.received())
+        while k0 < n and why is None:
+            cref, _ = task.samples()  # the chunk of instants from k0, as the native loop's
+            m = cref.t.size
+            state = np.full((m, STATE_SIZE), np.nan)
+            ctrl = np.full((m, self.policy.signals.size), np.nan)
+            tns = np.zeros(m, dtype=np.int64)
+            w0 = time.perf_counter()
+            self._i = 0
+            try:
+                done, why = self._chunk(cref, k0, n, state, ctrl, tns, progress)
+            except KeyboardInterrupt:  # Ctrl-C or SIGTERM: keep what was recorded, say where
+                done, why = self._i, interrupted_stop(float(cref.t[self._i]))
+            except Exception:
+                if not signals.arrived_since(heard):
+                    raise
+                done, why = self._i, interrupted_stop(float(cref.t[self._i]))
+            wall += time.perf_counter() - w0
+            if done > 0:
+                chunk = RunResult.from_buffers(cref, state, ctrl, self.policy.signals, tns, done, why, wall)
+                recorder(k0, chunk)
+                if on_chunk is not None:
+                    on_chunk(k0, chunk)
+            k0 += done
+        self.facts = {"policy": self.policy.name, "return": self._return, "actions": self._actions}
+        result = recorder.result(why, wall)  # re-raises an interrupt that came before any sample
+        initial = {**self._initial, **self.policy.initial}
+        return result, initial, env.physics.plant, self.policy.controller()
+
+    def _chunk(self, cref, k0, n, state, ctrl, tns, progress):
+        """The instants of one chunk; returns (samples recorded, stop or None). ``self._i`` is
+        the instant being run, for an interrupt."""
+        env, policy = self.env, self.policy
+        physics, margin = env.physics, env.task.margin
+        every = max(1, n // 100)
+        m = cref.t.size
+        for i in range(m):
+            self._i = i
+            meas = physics.measurement()
+            state[i] = meas
+            if self._initial is None:
+                self._initial = {"g0": meas[M_G : M_G + 3].tolist(), "phi0": meas[M_PHI : M_PHI + 2].tolist()}
+            why = shape_stop(meas[M_PHI : M_PHI + 2], margin, float(cref.t[i]))
+            if why is not None:
+                return i + 1, why
+            c0 = time.perf_counter_ns()
+            action = policy(self._ts)
+            tns[i] = time.perf_counter_ns() - c0
+            ctrl[i] = policy.output
+            if not math.isfinite(action[CMD] + action[CMD + 1]):
+                return i + 1, non_finite_stop(float(cref.t[i]))
+            if k0 + i == n - 1:  # the run's last instant holds no command
+                return i + 1, None
+            self._ts = env.step(action)
+            self._return += float(self._ts.reward)
+            self._actions += 1
+            if physics.failure is not None:
+                return i + 1, Stop(physics.failure.reason, str(physics.failure))
+            if progress is not None and (k0 + i) % every == 0:
+                progress(k0 + i, n)
+        return m, None
+
+
+def record_episode(env, policy, out, progress=None) -> RunOutcome:
+    """Run one episode of ``env`` under ``policy`` and write it as a run folder.
+
+    Parameters
+    ----------
+    env : dm_control Environment or Gymnasium env
+        Made by :func:`snakectl.envs.load`; its scenario names the run.
+    policy : Policy
+        E.g. :func:`~snakectl.envs.tf_policy` or :func:`~snakectl.envs.random_policy`.
+    out : str or Path
+        The run folder (as ``snakectl run --out``).
+    progress : callable, optional
+        ``progress(k, n)``.
+
+    Returns
+    -------
+    RunOutcome
+        Its summary has the native run's keys and ``episode`` (``policy``, ``return``,
+        ``actions``).
+    """
+    return run_scenario(
+        dm_environment(env).task.scenario, out, progress=progress, loop=EpisodeLoop(env, policy)
+    )
+
+
+__all__ = ["EpisodeLoop", "record_episode"]

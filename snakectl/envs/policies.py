@@ -1,0 +1,141 @@
+"""Policies for the tracking environment: the TF law and a random baseline.
+
+A policy is a callable of a dm_env ``TimeStep`` (or of a Gymnasium observation) returning an
+action. Both here also have :attr:`Policy.signals` and :attr:`Policy.output`, the output vector
+of their last call (command first, then diagnostics), which is what
+:func:`snakectl.envs.record_episode` keeps: a recorded episode has the time series, metrics and
+recording of a native run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snakectl.control.base import CMD, ControllerBase, Signals
+from snakectl.sim.run import initial_observation
+
+
+def dm_environment(env):
+    """The dm_control environment of ``env``: itself, or the one a Gymnasium wrapper (shimmy's
+    ``DmControlCompatibilityV0``, possibly inside Gymnasium's own wrappers) holds."""
+    inner = getattr(env, "unwrapped", env)
+    return getattr(inner, "_env", inner)
+
+
+class Policy:
+    """The base of the policies here: a callable with a signal layout and its last output.
+
+    Attributes
+    ----------
+    name : str
+    signals : Signals
+        The layout of :attr:`output` (``phi_dot_cmd`` rad/s first).
+    output : ndarray or None
+        The output vector of the last call.
+    initial : dict
+        What it reported at the start of the episode.
+    """
+
+    name = "policy"
+    signals = Signals.of_controller(())
+    output: np.ndarray | None = None
+    #: What the policy reported at the episode's start (TF: how alpha(0) was chosen).
+    initial: dict = {}
+
+    def __call__(self, time_step_or_observation) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def controller(self):
+        """A controller object with this policy's name, signals and derived series, for the
+        writers of a run folder (:func:`snakectl.io.run.timeseries`)."""
+        c = ControllerBase()
+        c.name, c.signals = self.name, self.signals
+        return c
+
+
+class TFPolicy(Policy):
+    """The scenario's controller (the TF law of Theorem 1) as a policy.
+
+    It is state feedback on the measured pose and shape and the reference: at each call it reads
+    the observation the native loop hands its controller (the environment's physics and task:
+    :meth:`~snakectl.envs.task.Tracking.observation_of`), restarts the controller at the first
+    instant of each episode as the native loop does (alpha(0) chosen on the settled state), sets
+    its gains for the instant's slow-down, and returns the joint-rate command (rad/s). Its
+    ``pose_error`` observation carries the same information in the reference frame; reading the
+    measurement itself keeps the numbers of the native run to the last bit.
+
+    Parameters
+    ----------
+    env : dm_control Environment or Gymnasium env
+        One made by :func:`snakectl.envs.load` (or ``gymnasium.make("snakectl/Tracking-v0")``).
+    """
+
+    name = "tf"
+
+    def __init__(self, env):
+        denv = dm_environment(env)
+        self.task, self.physics = denv.task, denv.physics
+        self.dt = denv.control_timestep()
+        self._episode = None
+        self.ctrl = self.task.scenario.build_controller()
+        self.signals = self.ctrl.signals
+
+    def __call__(self, time_step_or_observation=None) -> np.ndarray:
+        task = self.task
+        if self._episode != task.episode:
+            if task.instant != 0:
+                raise RuntimeError("the TF policy must start at an episode's first instant")
+            self.ctrl = task.scenario.build_controller()
+            obs0, _ = initial_observation(self.physics.plant, task.reference)
+            self.initial = self.ctrl.reset(obs0)
+            self._episode = task.episode
+        ratio = task.ratio()
+        if ratio is not None:
+            self.ctrl.rescale_time(ratio)
+        self.output = self.ctrl.command(task.observation_of(self.physics), self.dt)
+        return self.output[CMD : CMD + 2].copy()
+
+    def controller(self):
+        return self.ctrl
+
+
+class RandomPolicy(Policy):
+    """Joint-rate commands drawn uniformly within a share of the action range, rad/s.
+
+    Parameters
+    ----------
+    env : dm_control Environment or Gymnasium env
+    seed : int
+        Seed of the draws (numpy's ``default_rng``).
+    scale : float
+        Share of the action range drawn from, in (0, 1] (1: the whole actuator range).
+    """
+
+    name = "random"
+
+    def __init__(self, env, seed: int = 0, scale: float = 1.0):
+        if not 0.0 < scale <= 1.0:
+            raise ValueError(f"scale must be in (0, 1], got {scale}")
+        spec = dm_environment(env).action_spec()
+        mid = (spec.maximum + spec.minimum) / 2.0
+        half = scale * (spec.maximum - spec.minimum) / 2.0
+        self.low, self.high = mid - half, mid + half
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, time_step_or_observation=None) -> np.ndarray:
+        action = self.rng.uniform(self.low, self.high)
+        self.output = action.copy()
+        return action
+
+
+def tf_policy(env) -> TFPolicy:
+    """The TF law as a policy of ``env`` (:class:`TFPolicy`)."""
+    return TFPolicy(env)
+
+
+def random_policy(env, seed: int = 0, scale: float = 1.0) -> RandomPolicy:
+    """A uniformly random policy of ``env`` (:class:`RandomPolicy`), the baseline."""
+    return RandomPolicy(env, seed=seed, scale=scale)
+
+
+__all__ = ["Policy", "RandomPolicy", "TFPolicy", "dm_environment", "random_policy", "tf_policy"]

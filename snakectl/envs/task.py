@@ -1,0 +1,229 @@
+"""The tracking task: follow a scenario's reference with the two joint rates.
+
+One episode is one run of the scenario: it starts from the scenario's initial state, settled on
+the wheels, and lasts its duration (``n_steps - 1`` actions: the run's last instant is observed
+but holds no command, as in snakectl's loops). The reference is sampled on the control instants
+exactly as the native loop samples it, per-row slow-downs included.
+
+Observations (float64 arrays)
+    ``pose_error`` (3: m, m, rad): the pose of R_c in the reference frame, ``g_r^-1 g`` (its
+    heading wrapped to (-pi, pi]); ``phi`` (2, rad) and ``phi_dot`` (2, rad/s); ``v_r`` (3: m/s,
+    m/s, rad/s), the reference body velocity; ``eta_r`` (2) and ``eta_r_dot`` (2, 1/s), the
+    reference shape variables and their rates.
+
+Reward (in [0, 1])
+    ``tolerance(e_p) (1 + tolerance(|e_theta|)) / 2`` from ``dm_control.utils.rewards.tolerance``
+    with gaussian sigmoids: 1 within :data:`POSITION_BOUND_M` of the reference position,
+    :data:`VALUE_AT_MARGIN` at :data:`POSITION_MARGIN_M` beyond it; the heading likewise
+    (:data:`HEADING_BOUND_RAD`, :data:`HEADING_MARGIN_RAD`). The TF law stabilises practically:
+    its error stays of the size of its transverse function (tenths of a metre on the paper's
+    path), never zero, so the bounds are of that order.
+
+Termination
+    Discount 0 when the snake tips over (a segment tilts past the plant's ``tilt_limit_rad``),
+    the physics fails or MuJoCo warns, or the shape comes within ``stop.singular_margin`` of a
+    singular one; discount 1 (a truncation) at the reference's end.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from dm_control.suite import base
+from dm_control.utils import rewards
+from dm_env import specs
+
+from snakectl.control.base import Observation
+from snakectl.kinematics.snake import near_singular
+from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT
+from snakectl.reference.table import ReferenceSamples
+from snakectl.sim.record import CHUNK
+
+#: Position error within which the reward's position factor is 1, m.
+POSITION_BOUND_M = 0.1
+#: Position error beyond the bound at which that factor has fallen to :data:`VALUE_AT_MARGIN`, m.
+POSITION_MARGIN_M = 1.0
+#: Heading error within which the heading factor is 1, rad.
+HEADING_BOUND_RAD = 0.1
+#: Heading error beyond the bound at which that factor has fallen to :data:`VALUE_AT_MARGIN`, rad.
+HEADING_MARGIN_RAD = math.pi / 2
+#: The value of a factor at its margin.
+VALUE_AT_MARGIN = 0.1
+
+#: The observations, in order, with their sizes and units.
+OBSERVATIONS = (
+    ("pose_error", 3, "m, m, rad"),
+    ("phi", 2, "rad"),
+    ("phi_dot", 2, "rad/s"),
+    ("v_r", 3, "m/s, m/s, rad/s"),
+    ("eta_r", 2, "1"),
+    ("eta_r_dot", 2, "1/s"),
+)
+
+
+def pose_error(g, g_r) -> np.ndarray:
+    """``g_r^-1 g`` on SE(2): the pose g (m, m, rad) in the frame of g_r, heading wrapped."""
+    c, s = math.cos(g_r[2]), math.sin(g_r[2])
+    dx, dy = g[0] - g_r[0], g[1] - g_r[1]
+    dth = math.remainder(g[2] - g_r[2], 2.0 * math.pi)
+    return np.array([c * dx + s * dy, -s * dx + c * dy, dth])
+
+
+class Tracking(base.Task):
+    """Track a scenario's reference (see the module's documentation).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated MuJoCo scenario (:func:`snakectl.envs.load` checks it).
+    random : int or numpy.random.RandomState, optional
+        The task draws nothing (a scenario is deterministic); kept for dm_control's interface.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    reference : Reference or ClockedReference
+        The reference on the run's clock.
+    n_steps : int
+        Control instants of an episode (actions: ``n_steps - 1``).
+    instant : int
+        The current control instant k (t = k dt).
+    episode : int
+        Episodes started so far.
+    """
+
+    def __init__(self, scenario, random=None):
+        super().__init__(random=random)
+        self.scenario = scenario
+        self.reference = scenario.reference()
+        self.n_steps = scenario.n_steps
+        self.dt = scenario.dt
+        self.margin = scenario.spec.stop.singular_margin
+        self.instant = 0
+        self.episode = 0
+        self._stream = None
+        self._chunk: ReferenceSamples | None = None
+        self._k0 = 0
+        self._cached = None
+        self._lo = self._hi = None
+
+    # -- the reference on the control instants ------------------------------------------------
+    def samples(self) -> tuple[ReferenceSamples, int]:
+        """The reference chunk holding the current instant and the instant's index in it: the
+        chunks of :func:`snakectl.sim.zoh.run_zoh` (``CHUNK`` instants each), sampled as it does."""
+        k = self.instant
+        if self._chunk is None or not self._k0 <= k < self._k0 + self._chunk.t.size:
+            self._k0 = (k // CHUNK) * CHUNK
+            k1 = min(self.n_steps, self._k0 + CHUNK)
+            self._chunk = self._stream.sample(np.arange(self._k0, k1) * self.dt)
+        return self._chunk, k - self._k0
+
+    def observation_of(self, physics) -> Observation:
+        """What the native loop hands its controller at the current instant: the measurement
+        and the reference sample (the arrays are views, valid until the next step)."""
+        ref, i = self.samples()
+        m = physics.measurement()
+        return Observation(
+            float(ref.t[i]),
+            m[M_G : M_G + 3],
+            m[M_PHI : M_PHI + 2],
+            m[M_PHI_DOT : M_PHI_DOT + 2],
+            ref.g_r[i],
+            ref.v_r[i],
+            ref.eta_r[i],
+            ref.eta_r_dot[i],
+        )
+
+    def ratio(self) -> float | None:
+        """The slow-down of the current instant relative to the first row's (the factor a
+        controller's gains are divided by), or None on a uniform clock."""
+        ref, i = self.samples()
+        return None if ref.ratio is None else float(ref.ratio[i])
+
+    # -- dm_control's hooks ---------------------------------------------------------------------
+    def initialize_episode(self, physics):
+        scen = self.scenario
+        physics.reset_snake(scen.spec.initial.g, scen.initial_phi())
+        self.instant = 0
+        self.episode += 1
+        self._stream = self.reference.stream()
+        self._chunk = None
+        self._cached = None
+        spec = self.action_spec(physics)
+        self._lo, self._hi = spec.minimum, spec.maximum
+        super().initialize_episode(physics)
+
+    def action_spec(self, physics):
+        """The two joint-rate commands, rad/s, within the actuators' control range."""
+        m = physics.model
+        ids = physics.plant.index.phi_actuator
+        lo = np.array([m.actuator_ctrlrange[a][0] for a in ids], dtype=float)
+        hi = np.array([m.actuator_ctrlrange[a][1] for a in ids], dtype=float)
+        return specs.BoundedArray((2,), np.float64, lo, hi, name="phi_dot_cmd")
+
+    def observation_spec(self, physics):
+        return {name: specs.Array((n,), np.float64, name=name) for name, n, _ in OBSERVATIONS}
+
+    def before_step(self, action, physics):
+        a = np.asarray(action, dtype=float)
+        physics.set_command(np.minimum(np.maximum(a, self._lo), self._hi))
+        # the instant the step ends at (not in after_step: base.Task calls that at a reset too)
+        self.instant += 1
+
+    def _error(self, physics) -> tuple[Observation, np.ndarray]:
+        """The observation of the current instant and its pose error, computed once per instant."""
+        key = (self.episode, self.instant)
+        if self._cached is None or self._cached[0] != key:
+            obs = self.observation_of(physics)
+            self._cached = (key, obs, pose_error(obs.g, obs.g_r))
+        return self._cached[1], self._cached[2]
+
+    def get_observation(self, physics):
+        obs, e = self._error(physics)
+        return {
+            "pose_error": e.copy(),
+            "phi": obs.phi.copy(),
+            "phi_dot": obs.phi_dot.copy(),
+            "v_r": np.array(obs.v_r, dtype=float),
+            "eta_r": np.array(obs.eta_r, dtype=float),
+            "eta_r_dot": np.array(obs.eta_r_dot, dtype=float),
+        }
+
+    def get_reward(self, physics):
+        _, e = self._error(physics)
+        ex, ey, eth = e.tolist()
+        # both factors in one call of tolerance: outside its bounds tolerance is
+        # sigmoid((x - bound) / margin), so each distance is shifted and scaled here
+        d = np.array(
+            (
+                max(0.0, math.hypot(ex, ey) - POSITION_BOUND_M) / POSITION_MARGIN_M,
+                max(0.0, abs(eth) - HEADING_BOUND_RAD) / HEADING_MARGIN_RAD,
+            )
+        )
+        position, heading = rewards.tolerance(
+            d, bounds=(0.0, 0.0), margin=1.0, sigmoid="gaussian", value_at_margin=VALUE_AT_MARGIN
+        ).tolist()
+        return position * (1.0 + heading) / 2.0
+
+    def get_termination(self, physics):
+        if physics.failure is not None:
+            return 0.0
+        phi = self._error(physics)[0].phi
+        if near_singular(phi[0], phi[1], self.margin):
+            return 0.0
+        if self.instant >= self.n_steps - 1:
+            return 1.0
+        return None
+
+
+__all__ = [
+    "HEADING_BOUND_RAD",
+    "HEADING_MARGIN_RAD",
+    "OBSERVATIONS",
+    "POSITION_BOUND_M",
+    "POSITION_MARGIN_M",
+    "VALUE_AT_MARGIN",
+    "Tracking",
+    "pose_error",
+]
