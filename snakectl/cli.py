@@ -287,29 +287,33 @@ def _cmd_check(args) -> int:
 def _cmd_episode(args) -> int:
     """One environment episode under a policy, written as a run folder."""
     import snakectl.envs as envs
-    from snakectl.io.errors import RunWriteError as _WriteError
 
-    if args.scale is not None and args.policy != "random":
+    for flag, value in (("--scale", args.scale), ("--seed", args.seed)):
+        if value is not None and args.policy != "random":
+            raise ScenarioError(
+                flag,
+                None,
+                f"{flag} sets the random policy; the TF law draws nothing.",
+                "drop it, or use --policy random.",
+            )
+    scale = 1.0 if args.scale is None else args.scale
+    if not 0.0 < scale <= 1.0:
         raise ScenarioError(
-            "--scale", None, "--scale sets the random policy's range.", "drop it, or use --policy random."
+            "--scale", None, f"the share of the action range is {scale:g}.", "give one in (0, 1]."
         )
     env = envs.load(args.scenario, **_overrides(args))
     scen = env.task.scenario
     if args.policy == "tf":
         policy = envs.tf_policy(env)
     else:
-        scale = 1.0 if args.scale is None else args.scale
-        if not 0.0 < scale <= 1.0:
-            raise ScenarioError(
-                "--scale", None, f"the share of the action range is {scale:g}.", "give one in (0, 1]."
-            )
-        policy = envs.random_policy(env, seed=args.seed, scale=scale)
-    out = Path(args.out) if args.out else Path("runs") / f"{scen.spec.name}-episode-{args.policy}"
+        policy = envs.random_policy(env, seed=0 if args.seed is None else args.seed, scale=scale)
+    label = args.policy if args.policy == "tf" else f"random-seed{policy.seed}"
+    out = Path(args.out) if args.out else Path("runs") / f"{scen.spec.name}-episode-{label}"
     bar = _Progress(f"{scen.spec.name} ({args.policy} policy)", args.progress)
     n0 = len(signals.received())
     try:
         outcome = envs.record_episode(env, policy, out, progress=bar)
-    except _WriteError as exc:
+    except RunWriteError as exc:
         bar.done()
         print(exc.message, file=sys.stderr)
         return exc.status
@@ -1050,11 +1054,11 @@ def build_parser() -> argparse.ArgumentParser:
         default="tf",
         help="the TF law (default) or uniform random actions",
     )
-    ep.add_argument("--seed", type=int, default=0, help="seed of the random policy (default 0)")
+    ep.add_argument("--seed", type=int, help="seed of the random policy (default 0)")
     ep.add_argument(
         "--scale", type=float, help="share of the action range the random policy draws from (default 1)"
     )
-    ep.add_argument("--out", help="run folder (default runs/NAME-episode-POLICY)")
+    ep.add_argument("--out", help="run folder (default runs/NAME-episode-tf, runs/NAME-episode-random-seedN)")
     ep.add_argument("--plant", metavar="TYPE", help="run on this plant (an episode needs mujoco)")
     ep.add_argument(
         "--progress", choices=("bar", "lines", "none"), help="progress on stderr (default: bar on a terminal)"

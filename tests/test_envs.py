@@ -115,7 +115,9 @@ def test_a_random_episode_is_recorded_up_to_its_stop(tmp_path):
     env = envs.load(FAST, duration=2.0)
     outcome = envs.record_episode(env, envs.random_policy(env, seed=1), tmp_path / "random")
     s = outcome.summary
-    assert s["episode"]["policy"] == "random"
+    assert s["episode"]["policy"] == "random" and s["controller"] == "random"
+    assert s["controller_variant"] is None
+    assert s["episode"]["seed"] == 1 and s["episode"]["scale"] == 1.0
     assert not s["completed"] and s["stop_reason"] == "tipped_over"
     assert s["episode"]["actions"] < 2000
     assert (tmp_path / "random" / "summary.json").is_file()
@@ -206,9 +208,120 @@ def test_observation_and_action_specs():
     assert {k: v.shape for k, v in obs_spec.items()} == {name: (n,) for name, n, _ in OBSERVATIONS}
     ts = env.reset()
     assert ts.step_type == dm_env.StepType.FIRST
-    # an action beyond the range is held at the range's bound
+    # an action beyond the range enters the command filter as given (as a native command does);
+    # MuJoCo holds the servos' ctrl within the range
     env.step(np.array([1e3, -1e3]))
-    np.testing.assert_array_equal(env.physics._command, [40.0, -40.0])
+    np.testing.assert_array_equal(env.physics._command, [1e3, -1e3])
+    ctrl = env.physics.data.ctrl[env.physics.plant.index.phi_actuator]
+    assert np.all(np.abs(env.physics.data.actuator_force) <= 300.0)
+    assert ctrl.shape == (2,)
+
+
+def test_a_non_finite_action_ends_the_episode_and_a_wrong_shape_is_refused():
+    env = envs.load(FAST, duration=0.25)
+    env.reset()
+    ts = env.step(np.array([0.1, np.nan]))
+    assert ts.last() and ts.discount == 0.0
+    assert env.physics.failure.reason == "non_finite"
+    env.reset()
+    assert env.physics.failure is None
+    for bad in (0.1, np.zeros(1), np.zeros(3)):
+        with pytest.raises(ValueError, match=r"shape \(2,\)"):
+            env.step(bad)
+
+
+def test_the_tf_policy_is_one_command_per_instant_and_refuses_what_it_cannot_drive():
+    env = envs.load(FAST, duration=0.25)
+    policy = envs.tf_policy(env)
+    with pytest.raises(RuntimeError, match="reset"):
+        policy(None)
+    ts = env.reset()
+    a = policy(ts)
+    np.testing.assert_array_equal(policy(ts), a)  # the controller moved on once
+    ts = env.step(a)
+    assert not np.array_equal(policy(ts), a)
+    gym_env = gymnasium.make("snakectl/Tracking-v0", scenario=str(FAST), duration=0.25)
+    with pytest.raises(ValueError, match="rad/s"):
+        envs.tf_policy(gymnasium.wrappers.RescaleAction(gym_env, -1.0, 1.0))
+    with pytest.raises(TypeError, match="not a snakectl environment"):
+        envs.tf_policy(object())
+
+
+def test_two_long_episodes_in_a_row_are_the_native_run():
+    """Past the reference's first chunk of samples (16 384 instants), and again after an
+    abandoned episode: the environment is reset to the same run each time."""
+    overrides = {"duration": 16.0}  # paper seconds: 64 s, 17 951 instants
+    scen = load_scenario(FAST, overrides)
+    native, _, plant, _ = simulate_scenario(scen)
+    assert native.t.size > 16384
+    env = envs.load(FAST, **overrides)
+    policy = envs.tf_policy(env)
+    ts = env.reset()
+    for _ in range(100):  # an abandoned episode
+        ts = env.step(policy(ts))
+    for _ in range(2):
+        ts = env.reset()
+        states = []
+        while True:
+            states.append(env.physics.measurement().copy())
+            action = policy(ts)
+            if ts.last():
+                break
+            ts = env.step(action)
+        np.testing.assert_array_equal(np.array(states), native.state)
+        np.testing.assert_array_equal(env.physics.data.qpos, plant.data.qpos)
+
+
+def test_a_limited_servo_is_the_native_run_too(tmp_path):
+    """With the servos' control range below the TF law's commands, the environment passes the
+    command to the plant's filter unclipped, as the native loop does."""
+    overrides = {"duration": 7.0, "plant.ctrl_limit": 0.6}
+    env = envs.load(FAST, **overrides)
+    assert env.action_spec().maximum.tolist() == [0.6, 0.6]
+    episode = envs.record_episode(env, envs.tf_policy(env), tmp_path / "episode")
+    native = run_scenario(load_scenario(FAST, overrides), tmp_path / "native")
+    commands = np.load(tmp_path / "episode" / "timeseries.npz")["phi_dot_cmd"]
+    assert np.abs(commands).max() > 0.6  # the law asked for more than the servos give
+    assert json.dumps(episode.summary["metrics"], sort_keys=True) == json.dumps(
+        native.summary["metrics"], sort_keys=True
+    )
+
+
+def test_a_plain_callable_is_recorded_from_either_interface(tmp_path):
+    dm = envs.load(FAST, duration=0.25)
+    got = envs.record_episode(dm, lambda ts: np.zeros(2), tmp_path / "dm").summary
+    assert got["controller"] == "<lambda>" and got["episode"]["actions"] == 250
+    seen = []
+
+    def still(obs):
+        seen.append(sorted(obs))
+        return np.array([0.0, 0.0])
+
+    gym_env = gymnasium.make("snakectl/Tracking-v0", scenario=str(FAST), duration=0.25)
+    got = envs.record_episode(gym_env, still, tmp_path / "gym").summary
+    assert got["completed"] and got["controller"] == "still"
+    assert seen[0] == sorted(name for name, _, _ in OBSERVATIONS)  # observations, not TimeSteps
+    with pytest.raises(ValueError, match=r"shape \(2,\)"):
+        envs.record_episode(dm, lambda ts: np.zeros(3), tmp_path / "bad")
+
+
+def test_the_physics_refuses_copies_and_a_plant_copy_steps_its_own_data():
+    import copy
+
+    env = envs.load(FAST, duration=0.25)
+    env.reset()
+    with pytest.raises(TypeError, match="cannot be copied"):
+        env.physics.copy()
+    with pytest.raises(TypeError, match="cannot be copied"):
+        copy.deepcopy(env.physics)
+    plant = env.physics.plant
+    env.step(np.array([0.5, -0.5]))
+    twin = copy.deepcopy(plant)
+    before = plant.data.qpos.copy()
+    twin.step(np.array([0.5, -0.5]), 0.004)
+    np.testing.assert_array_equal(plant.data.qpos, before)  # the original did not move
+    assert not np.array_equal(twin.data.qpos, before)
+    assert np.shares_memory(twin._warning_counts, twin.data.warning.number)
 
 
 def test_pose_error_is_the_group_error(rng):
@@ -292,4 +405,6 @@ def test_the_episode_command(tmp_path):
     assert_bad_input(r, "--scale")
     r = cli(tmp_path, "episode", str(FAST), "--policy", "random", "--scale", "2", "--out", "scale")
     assert_bad_input(r, "--scale")
+    r = cli(tmp_path, "episode", str(FAST), "--seed", "3", "--out", "scale")
+    assert_bad_input(r, "--seed")
     assert not (tmp_path / "scale").exists()

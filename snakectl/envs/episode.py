@@ -16,7 +16,7 @@ import numpy as np
 from snakectl.control.base import CMD
 from snakectl.core import signals
 from snakectl.core.stop import Stop
-from snakectl.envs.policies import dm_environment
+from snakectl.envs.policies import as_policy, dm_environment, is_gymnasium
 from snakectl.io.run import RunOutcome, run_scenario
 from snakectl.plants.base import M_G, M_PHI, STATE_SIZE
 from snakectl.sim.record import Recorder
@@ -32,9 +32,9 @@ class EpisodeLoop:
     ----------
     env : dm_control Environment or Gymnasium env
         Made by :func:`snakectl.envs.load` (or ``gymnasium.make("snakectl/Tracking-v0")``).
-    policy : Policy
-        A callable of a ``TimeStep`` with ``signals`` and ``output``
-        (:class:`~snakectl.envs.policies.Policy`).
+    policy : Policy or callable
+        A :class:`~snakectl.envs.policies.Policy`, or a callable of a ``TimeStep`` (of an
+        observation, for a Gymnasium ``env``) returning the action.
 
     Attributes
     ----------
@@ -44,7 +44,10 @@ class EpisodeLoop:
 
     def __init__(self, env, policy):
         self.env = dm_environment(env)
-        self.policy = policy
+        # a Gymnasium policy takes the observation; the episode steps the dm_control environment
+        # inside the wrapper, whose observation is the same dict of arrays
+        self._observation_only = is_gymnasium(env)
+        self.policy = as_policy(policy)
         self.facts: dict = {}
 
     def __call__(self, scen, progress=None, on_phase=None, record_stride=1, on_chunk=None):
@@ -78,11 +81,17 @@ class EpisodeLoop:
             wall += time.perf_counter() - w0
             if done > 0:
                 chunk = RunResult.from_buffers(cref, state, ctrl, self.policy.signals, tns, done, why, wall)
-                recorder(k0, chunk)
-                if on_chunk is not None:
-                    on_chunk(k0, chunk)
+                with signals.atomic():  # the sinks fold a chunk whole, or a signal waits for them
+                    recorder(k0, chunk)
+                    if on_chunk is not None:
+                        on_chunk(k0, chunk)
             k0 += done
-        self.facts = {"policy": self.policy.name, "return": self._return, "actions": self._actions}
+        self.facts = {
+            "policy": self.policy.name,
+            **self.policy.facts(),
+            "return": self._return,
+            "actions": self._actions,
+        }
         result = recorder.result(why, wall)  # re-raises an interrupt that came before any sample
         initial = {**self._initial, **self.policy.initial}
         return result, initial, env.physics.plant, self.policy.controller()
@@ -104,8 +113,13 @@ class EpisodeLoop:
             if why is not None:
                 return i + 1, why
             c0 = time.perf_counter_ns()
-            action = policy(self._ts)
+            action = policy(self._ts.observation if self._observation_only else self._ts)
             tns[i] = time.perf_counter_ns() - c0
+            if np.shape(policy.output) != (policy.signals.size,):
+                raise ValueError(
+                    f"the policy {policy.name!r} returned an action of shape {np.shape(policy.output)}; "
+                    "an action is the two joint-rate commands, shape (2,), rad/s"
+                )
             ctrl[i] = policy.output
             if not math.isfinite(action[CMD] + action[CMD + 1]):
                 return i + 1, non_finite_stop(float(cref.t[i]))
@@ -128,8 +142,11 @@ def record_episode(env, policy, out, progress=None) -> RunOutcome:
     ----------
     env : dm_control Environment or Gymnasium env
         Made by :func:`snakectl.envs.load`; its scenario names the run.
-    policy : Policy
-        E.g. :func:`~snakectl.envs.tf_policy` or :func:`~snakectl.envs.random_policy`.
+    policy : Policy or callable
+        E.g. :func:`~snakectl.envs.tf_policy` or :func:`~snakectl.envs.random_policy`, or any
+        callable returning the two joint rates (rad/s) of a ``TimeStep`` (``env`` a dm_control
+        environment) or of an observation (``env`` a Gymnasium one); a non-finite action ends
+        the run as a non-finite command does.
     out : str or Path
         The run folder (as ``snakectl run --out``).
     progress : callable, optional
@@ -138,8 +155,8 @@ def record_episode(env, policy, out, progress=None) -> RunOutcome:
     Returns
     -------
     RunOutcome
-        Its summary has the native run's keys and ``episode`` (``policy``, ``return``,
-        ``actions``).
+        Its summary has the native run's keys, ``controller`` the policy's name, and ``episode``
+        (``policy``, what reproduces it, e.g. ``seed`` and ``scale``, ``return``, ``actions``).
     """
     return run_scenario(
         dm_environment(env).task.scenario, out, progress=progress, loop=EpisodeLoop(env, policy)

@@ -26,7 +26,8 @@ def make(scenario=None, render_mode: str | None = None, render_kwargs: dict | No
     ----------
     scenario : str or Path, optional
         As for :func:`snakectl.envs.load` (default: the paper's path on MuJoCo, per-row slow-down).
-    render_mode : {None, "rgb_array", "depth_array", "human"}
+    render_mode : {None, "rgb_array", "depth_array", "multi_camera", "human"}
+        ``human`` needs a display.
     render_kwargs : dict, optional
         ``height``, ``width`` (pixels) and ``camera_id`` of the frames (default
         :data:`RENDER_KWARGS`).

@@ -6,7 +6,8 @@ state, and a physics step is the plant's (:meth:`MujocoPlant.hold`): the same co
 (slew limit, joint-angle hold), slip log, tip-over and warning checks as snakectl's own loops,
 which is why an environment episode reproduces a native run number for number. A failure of the
 plant (tipped over, non-finite, a MuJoCo warning) does not raise out of :meth:`step`: it is kept
-in :attr:`failure` and the task ends the episode on it.
+in :attr:`failure` and the task ends the episode on it. A SnakePhysics cannot be copied or
+pickled: the plant's own state (command filter, unwrapped heading, slip log) lives beside MuJoCo's.
 """
 
 from __future__ import annotations
@@ -19,6 +20,12 @@ from dm_control.mujoco import wrapper
 from snakectl.analysis.slip import slip_series
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, PlantError
 from snakectl.plants.mujoco.model import SEGMENTS, WHEELS
+
+_NO_COPY = (
+    "a SnakePhysics cannot be copied or pickled: the plant's own state (its command filter, the "
+    "unwrapped heading, the slip log) lives beside MuJoCo's; build another environment with "
+    "snakectl.envs.load instead."
+)
 
 
 class SnakePhysics(dm_mujoco.Physics):
@@ -77,6 +84,15 @@ class SnakePhysics(dm_mujoco.Physics):
         except PlantError as exc:
             self.failure = exc
 
+    def copy(self, share_model=False):
+        raise TypeError(_NO_COPY)
+
+    def __deepcopy__(self, memo):
+        raise TypeError(_NO_COPY)
+
+    def __reduce__(self):
+        raise TypeError(_NO_COPY)
+
     # -- named accessors -------------------------------------------------------------------
     def measurement(self) -> np.ndarray:
         """The plant's measurement (g m, m, rad; phi rad; phi_dot rad/s), layout
@@ -96,6 +112,12 @@ class SnakePhysics(dm_mujoco.Physics):
         """The joint rates, rad/s."""
         return self.measurement()[M_PHI_DOT : M_PHI_DOT + 2].copy()
 
+    def command_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The joint servos' command filter: the command applied after the slew limit (2, rad/s)
+        and the joint angles the hold pulls towards (2, rad)
+        (:meth:`~snakectl.plants.mujoco.plant.MujocoPlant.command_state`)."""
+        return self.plant.command_state()
+
     def segment_poses(self) -> dict[str, np.ndarray]:
         """Per segment (tail, mid, head), the planar pose of its body frame (x m, y m, yaw rad,
         in (-pi, pi]), from the current qpos (``mj_kinematics``; the next step recomputes it)."""
@@ -107,9 +129,10 @@ class SnakePhysics(dm_mujoco.Physics):
             out[seg] = np.array([x, y, np.arctan2(r[3], r[0])])
         return out
 
-    def wheel_contacts(self) -> dict[str, dict[str, float]]:
+    def wheel_contacts(self) -> dict[str, dict]:
         """Per wheel (:data:`~snakectl.plants.mujoco.model.WHEELS`): ``normal_n`` (its load, N),
         ``friction_use`` (|F_t| / (mu F_n), 1 on the friction cone, NaN without contact),
+        ``force_n`` (3, N, world axes: the force of the floor on the wheel, zero without contact),
         ``lateral_slip_m_s`` and ``rolling_slip_m_s`` (velocity of the contact point across and
         along the wheel, m/s), as the slip log reads them (MuJoCo evaluates sensors at the start
         of the last physics step)."""
@@ -119,6 +142,7 @@ class SnakePhysics(dm_mujoco.Physics):
         return {
             w: {
                 "normal_n": float(s["normal"][0, j]),
+                "force_n": s["force"][0, j].copy(),
                 "friction_use": float(s["friction_use"][0, j]),
                 "lateral_slip_m_s": float(s["lateral"][0, j]),
                 "rolling_slip_m_s": float(s["rolling"][0, j]),

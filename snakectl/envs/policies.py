@@ -17,9 +17,26 @@ from snakectl.sim.run import initial_observation
 
 def dm_environment(env):
     """The dm_control environment of ``env``: itself, or the one a Gymnasium wrapper (shimmy's
-    ``DmControlCompatibilityV0``, possibly inside Gymnasium's own wrappers) holds."""
+    ``DmControlCompatibilityV0``, possibly inside Gymnasium's own wrappers) holds.
+
+    Raises
+    ------
+    TypeError
+        For anything else (a vector env, another environment).
+    """
     inner = getattr(env, "unwrapped", env)
-    return getattr(inner, "_env", inner)
+    inner = getattr(inner, "_env", inner)  # shimmy keeps the dm_control environment there
+    if not hasattr(inner, "task") or not hasattr(getattr(inner, "task", None), "observation_of"):
+        raise TypeError(
+            f"{type(env).__name__} is not a snakectl environment: give one made by snakectl.envs.load "
+            "or gymnasium.make('snakectl/Tracking-v0') (one environment, not a vector of them)"
+        )
+    return inner
+
+
+def is_gymnasium(env) -> bool:
+    """Whether ``env`` is a Gymnasium environment (its policies take observations, not TimeSteps)."""
+    return dm_environment(env) is not env
 
 
 class Policy:
@@ -52,17 +69,56 @@ class Policy:
         c.name, c.signals = self.name, self.signals
         return c
 
+    def facts(self) -> dict:
+        """What reproduces the policy, for the summary's ``episode`` block (e.g. a seed)."""
+        return {}
+
+
+class CallablePolicy(Policy):
+    """Any callable of a ``TimeStep`` (dm_control) or of an observation (Gymnasium) returning
+    the two joint rates (rad/s), as a :class:`Policy` (its output is the action).
+
+    Parameters
+    ----------
+    fn : callable
+    name : str, optional
+        Default: the callable's ``__name__``.
+    """
+
+    def __init__(self, fn, name: str | None = None):
+        self.fn = fn
+        self.name = name or getattr(fn, "__name__", type(fn).__name__)
+
+    def __call__(self, time_step_or_observation=None) -> np.ndarray:
+        action = np.asarray(self.fn(time_step_or_observation), dtype=float)
+        self.output = action.copy()
+        return action
+
+
+def as_policy(policy) -> Policy:
+    """``policy`` itself if it is a :class:`Policy`, else a :class:`CallablePolicy` of it."""
+    return policy if isinstance(policy, Policy) else CallablePolicy(policy)
+
+
+def dm_spec_bounds(denv) -> tuple[np.ndarray, np.ndarray]:
+    """The action bounds of a dm_control environment, rad/s."""
+    spec = denv.action_spec()
+    return np.asarray(spec.minimum, dtype=float), np.asarray(spec.maximum, dtype=float)
+
 
 class TFPolicy(Policy):
     """The scenario's controller (the TF law of Theorem 1) as a policy.
 
-    It is state feedback on the measured pose and shape and the reference: at each call it reads
+    It is a privileged policy: state feedback on the measured pose and shape and the reference,
+    ignoring its argument. At each call it reads
     the observation the native loop hands its controller (the environment's physics and task:
     :meth:`~snakectl.envs.task.Tracking.observation_of`), restarts the controller at the first
     instant of each episode as the native loop does (alpha(0) chosen on the settled state), sets
     its gains for the instant's slow-down, and returns the joint-rate command (rad/s). Its
     ``pose_error`` observation carries the same information in the reference frame; reading the
-    measurement itself keeps the numbers of the native run to the last bit.
+    measurement itself keeps the numbers of the native run to the last bit. A second call at the
+    same instant returns the same command (the controller's state moves once per instant). It
+    refuses an environment whose action space was rescaled (it returns rad/s) and a vector env.
 
     Parameters
     ----------
@@ -74,17 +130,35 @@ class TFPolicy(Policy):
 
     def __init__(self, env):
         denv = dm_environment(env)
+        space = getattr(env, "action_space", None)
+        if space is not None and is_gymnasium(env):
+            native = dm_spec_bounds(denv)
+            if getattr(space, "shape", None) != (2,) or not (
+                np.array_equal(space.low, native[0]) and np.array_equal(space.high, native[1])
+            ):
+                raise ValueError(
+                    "the TF policy returns joint rates in rad/s: wrap the environment after it, "
+                    "not before (its action space must be the environment's own, "
+                    f"[{native[0].tolist()}, {native[1].tolist()}])"
+                )
         self.task, self.physics = denv.task, denv.physics
         self.dt = denv.control_timestep()
         self._episode = None
+        self._last = None
         self.ctrl = self.task.scenario.build_controller()
         self.signals = self.ctrl.signals
 
     def __call__(self, time_step_or_observation=None) -> np.ndarray:
         task = self.task
+        key = (task.episode, task.instant)
+        if key == self._last:  # a second call at the same instant: the controller moved on already
+            return self.output[CMD : CMD + 2].copy()
         if self._episode != task.episode:
-            if task.instant != 0:
-                raise RuntimeError("the TF policy must start at an episode's first instant")
+            if task.instant != 0 or task.episode == 0:
+                raise RuntimeError(
+                    "the TF policy starts at an episode's first instant: call the environment's "
+                    "reset() and then the policy at every step"
+                )
             self.ctrl = task.scenario.build_controller()
             obs0, _ = initial_observation(self.physics.plant, task.reference)
             self.initial = self.ctrl.reset(obs0)
@@ -93,6 +167,7 @@ class TFPolicy(Policy):
         if ratio is not None:
             self.ctrl.rescale_time(ratio)
         self.output = self.ctrl.command(task.observation_of(self.physics), self.dt)
+        self._last = key
         return self.output[CMD : CMD + 2].copy()
 
     def controller(self):
@@ -116,11 +191,15 @@ class RandomPolicy(Policy):
     def __init__(self, env, seed: int = 0, scale: float = 1.0):
         if not 0.0 < scale <= 1.0:
             raise ValueError(f"scale must be in (0, 1], got {scale}")
-        spec = dm_environment(env).action_spec()
-        mid = (spec.maximum + spec.minimum) / 2.0
-        half = scale * (spec.maximum - spec.minimum) / 2.0
+        lo, hi = dm_spec_bounds(dm_environment(env))
+        mid = (hi + lo) / 2.0
+        half = scale * (hi - lo) / 2.0
         self.low, self.high = mid - half, mid + half
+        self.seed, self.scale = int(seed), float(scale)
         self.rng = np.random.default_rng(seed)
+
+    def facts(self) -> dict:
+        return {"seed": self.seed, "scale": self.scale}
 
     def __call__(self, time_step_or_observation=None) -> np.ndarray:
         action = self.rng.uniform(self.low, self.high)
@@ -138,4 +217,15 @@ def random_policy(env, seed: int = 0, scale: float = 1.0) -> RandomPolicy:
     return RandomPolicy(env, seed=seed, scale=scale)
 
 
-__all__ = ["Policy", "RandomPolicy", "TFPolicy", "dm_environment", "random_policy", "tf_policy"]
+__all__ = [
+    "CallablePolicy",
+    "Policy",
+    "RandomPolicy",
+    "TFPolicy",
+    "as_policy",
+    "dm_environment",
+    "dm_spec_bounds",
+    "is_gymnasium",
+    "random_policy",
+    "tf_policy",
+]

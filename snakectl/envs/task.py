@@ -8,8 +8,11 @@ exactly as the native loop samples it, per-row slow-downs included.
 Observations (float64 arrays)
     ``pose_error`` (3: m, m, rad): the pose of R_c in the reference frame, ``g_r^-1 g`` (its
     heading wrapped to (-pi, pi]); ``phi`` (2, rad) and ``phi_dot`` (2, rad/s); ``v_r`` (3: m/s,
-    m/s, rad/s), the reference body velocity; ``eta_r`` (2) and ``eta_r_dot`` (2, 1/s), the
-    reference shape variables and their rates.
+    m/s, rad/s), the reference body velocity; ``eta_r`` (2, dimensionless) and ``eta_r_dot``
+    (2, 1/s), the reference shape variables and their rates; and the joint servos' command
+    filter, without which the state is not Markov: ``command_applied`` (2, rad/s), the last
+    command after the slew limit, and ``hold_error`` (2, rad), the joint-angle hold's reference
+    minus phi (the servo's ctrl is ``command_applied + hold_gain hold_error``).
 
 Reward (in [0, 1])
     ``tolerance(e_p) (1 + tolerance(|e_theta|)) / 2`` from ``dm_control.utils.rewards.tolerance``
@@ -19,10 +22,18 @@ Reward (in [0, 1])
     its error stays of the size of its transverse function (tenths of a metre on the paper's
     path), never zero, so the bounds are of that order.
 
+Actions
+    The two joint-rate commands, rad/s, shape (2,); the spec's bounds are the actuators' control
+    range. An action is not clipped: it enters the plant's command filter as the native loop's
+    command does, and MuJoCo holds the actuators' ctrl within the range. A non-finite action ends
+    the episode (discount 0), as a non-finite command stops a native run.
+
 Termination
     Discount 0 when the snake tips over (a segment tilts past the plant's ``tilt_limit_rad``),
-    the physics fails or MuJoCo warns, or the shape comes within ``stop.singular_margin`` of a
-    singular one; discount 1 (a truncation) at the reference's end.
+    the physics fails or MuJoCo warns, an action is not finite, or the shape comes within
+    ``stop.singular_margin`` of a singular one; discount 1 (a truncation) at the reference's end.
+
+Episodes are deterministic: a scenario has one initial state (``reset(seed)`` draws nothing).
 """
 
 from __future__ import annotations
@@ -35,8 +46,9 @@ from dm_control.utils import rewards
 from dm_env import specs
 
 from snakectl.control.base import Observation
+from snakectl.core.stop import StopReason
 from snakectl.kinematics.snake import near_singular
-from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT
+from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, PlantError
 from snakectl.reference.table import ReferenceSamples
 from snakectl.sim.record import CHUNK
 
@@ -59,6 +71,8 @@ OBSERVATIONS = (
     ("v_r", 3, "m/s, m/s, rad/s"),
     ("eta_r", 2, "1"),
     ("eta_r_dot", 2, "1/s"),
+    ("command_applied", 2, "rad/s"),
+    ("hold_error", 2, "rad"),
 )
 
 
@@ -106,12 +120,13 @@ class Tracking(base.Task):
         self._chunk: ReferenceSamples | None = None
         self._k0 = 0
         self._cached = None
-        self._lo = self._hi = None
 
     # -- the reference on the control instants ------------------------------------------------
     def samples(self) -> tuple[ReferenceSamples, int]:
         """The reference chunk holding the current instant and the instant's index in it: the
         chunks of :func:`snakectl.sim.zoh.run_zoh` (``CHUNK`` instants each), sampled as it does."""
+        if self._stream is None:
+            raise RuntimeError("the environment has not been reset yet: call its reset() first")
         k = self.instant
         if self._chunk is None or not self._k0 <= k < self._k0 + self._chunk.t.size:
             self._k0 = (k // CHUNK) * CHUNK
@@ -150,8 +165,6 @@ class Tracking(base.Task):
         self._stream = self.reference.stream()
         self._chunk = None
         self._cached = None
-        spec = self.action_spec(physics)
-        self._lo, self._hi = spec.minimum, spec.maximum
         super().initialize_episode(physics)
 
     def action_spec(self, physics):
@@ -167,7 +180,20 @@ class Tracking(base.Task):
 
     def before_step(self, action, physics):
         a = np.asarray(action, dtype=float)
-        physics.set_command(np.minimum(np.maximum(a, self._lo), self._hi))
+        if a.shape != (2,):
+            raise ValueError(
+                f"an action is the two joint-rate commands, shape (2,), rad/s; got shape {a.shape}"
+            )
+        if not (math.isfinite(a[0]) and math.isfinite(a[1])):
+            # as the native loop stops on a non-finite command: the episode ends, discount 0
+            physics.failure = PlantError(
+                StopReason.NON_FINITE,
+                f"the policy returned a non-finite command {a.tolist()} "
+                f"at t = {self.instant * self.dt:.4f} s",
+            )
+        # not clipped: the plant's command filter gets the command as the native loop gives it,
+        # and MuJoCo holds the actuators' ctrl within their range
+        physics.set_command(a)
         # the instant the step ends at (not in after_step: base.Task calls that at a reset too)
         self.instant += 1
 
@@ -181,6 +207,7 @@ class Tracking(base.Task):
 
     def get_observation(self, physics):
         obs, e = self._error(physics)
+        applied, hold = physics.command_state()
         return {
             "pose_error": e.copy(),
             "phi": obs.phi.copy(),
@@ -188,6 +215,8 @@ class Tracking(base.Task):
             "v_r": np.array(obs.v_r, dtype=float),
             "eta_r": np.array(obs.eta_r, dtype=float),
             "eta_r_dot": np.array(obs.eta_r_dot, dtype=float),
+            "command_applied": applied,
+            "hold_error": hold - obs.phi,
         }
 
     def get_reward(self, physics):

@@ -717,7 +717,8 @@ def run_scenario(
                 result, scen.gamma, plant.geometry, [r[0] for r in rows[1:]], out
             )
         steps = online.samples
-        timing_kind = _timing_kind(scen, plant, controller)
+        # an episode (loop) times its policy at every instant, in Python
+        timing_kind = "per_evaluation" if loop is not None else _timing_kind(scen, plant, controller)
         ns = (
             result.controller_ns[result.controller_ns > 0] if timing_kind == "per_evaluation" else np.empty(0)
         )
@@ -725,8 +726,13 @@ def run_scenario(
             "scenario": scen.spec.name,
             "scenario_file": str(scen.path),
             "plant": scen.spec.plant.type,
-            "controller": scen.spec.controller.type,
-            "controller_variant": getattr(scen.spec.controller, "variant", None),
+            # an episode's controller is its policy (the scenario's own, for the TF policy)
+            "controller": scen.spec.controller.type if loop is None else controller.name,
+            "controller_variant": (
+                getattr(scen.spec.controller, "variant", None)
+                if loop is None or controller.name == scen.spec.controller.type
+                else None
+            ),
             "control_rate_hz": scen.spec.control_rate_hz,
             "control_mode": scen.spec.control_mode,
             "seed": scen.spec.seed,

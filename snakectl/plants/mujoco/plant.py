@@ -23,6 +23,7 @@ boundaries, and :meth:`MujocoPlant.run_compiled` ends its chunk at the next one.
 
 from __future__ import annotations
 
+import copy
 import logging
 import math
 from dataclasses import dataclass
@@ -264,6 +265,27 @@ class MujocoPlant:
             link_radius=LINK_RADIUS,
         )
 
+    def __deepcopy__(self, memo):
+        # the cached kernel arguments hold the raw address of this plant's MjData and the warning
+        # counters are a view of it: a copy must rebuild both on its own data
+        new = type(self).__new__(type(self))
+        memo[id(self)] = new
+        for key, value in self.__dict__.items():
+            setattr(new, key, None if key == "_phys" else copy.deepcopy(value, memo))
+        new._warning_counts = new.data.warning.number
+        return new
+
+    def command_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The state of the joint servos' command filter after the last physics step:
+        ``applied`` (2, rad/s), the command after the slew limit, and ``hold_reference`` (2, rad),
+        the joint angles the hold term ``hold_gain (hold_reference - phi)`` pulls towards (the
+        integral of ``applied``); the actuators' ctrl is ``applied + hold_gain (hold_reference - phi)``."""
+        st = self._st
+        return (
+            np.array([st[K.S_U1], st[K.S_U2]]),
+            np.array([st[K.S_R1], st[K.S_R2]]),
+        )
+
     @property
     def log_stride(self) -> int:
         """Physics steps per row of the slip log."""
@@ -379,7 +401,12 @@ class MujocoPlant:
         (built again only when the block or the state arrays change: the arrays are views of one
         MjData, and an environment steps the plant from Python at every control instant)."""
         cached = self._phys
-        if cached is not None and cached[-1] is self._blocks[-1] and cached[9] is self._st:
+        if (
+            cached is not None
+            and cached[-1] is self._blocks[-1]
+            and cached[9] is self._st
+            and cached[1] == self.data._address
+        ):
             return cached
         d = self.data
         self._phys = (
