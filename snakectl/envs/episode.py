@@ -2,8 +2,8 @@
 
 The episode runs inside :func:`snakectl.io.run.run_scenario` in place of the native loop, with
 the same recorder, online metrics, slip validation, figures and Rerun recording: a policy's
-episode and the TF law's native run are read with the same tools (``snakectl compare``,
-``snakectl check``). The summary's ``episode`` block names the policy and gives its return.
+episode and the TF law's native run are read with the same tools (``snakectl compare``, the
+Rerun viewer). The summary's ``episode`` block names the policy and gives its return.
 """
 
 from __future__ import annotations
@@ -59,7 +59,9 @@ class EpisodeLoop:
             on_phase("loop")
         n = task.n_steps
         recorder = Recorder(record_stride, n)
-        self._return, self._actions, self._initial = 0.0, 0, None
+        meas = env.physics.measurement()
+        initial = {"g0": meas[M_G : M_G + 3].tolist(), "phi0": meas[M_PHI : M_PHI + 2].tolist()}
+        self._return, self._actions, self._every = 0.0, 0, max(1, n // 100)
         why, k0, wall = None, 0, 0.0
         heard = len(signals.received())
         while k0 < n and why is None:
@@ -93,22 +95,18 @@ class EpisodeLoop:
             "actions": self._actions,
         }
         result = recorder.result(why, wall)  # re-raises an interrupt that came before any sample
-        initial = {**self._initial, **self.policy.initial}
-        return result, initial, env.physics.plant, self.policy.controller()
+        return result, {**initial, **self.policy.initial}, env.physics.plant, self.policy.controller()
 
     def _chunk(self, cref, k0, n, state, ctrl, tns, progress):
         """The instants of one chunk; returns (samples recorded, stop or None). ``self._i`` is
         the instant being run, for an interrupt."""
         env, policy = self.env, self.policy
-        physics, margin = env.physics, env.task.margin
-        every = max(1, n // 100)
+        physics, margin, every = env.physics, env.task.margin, self._every
         m = cref.t.size
         for i in range(m):
             self._i = i
             meas = physics.measurement()
             state[i] = meas
-            if self._initial is None:
-                self._initial = {"g0": meas[M_G : M_G + 3].tolist(), "phi0": meas[M_PHI : M_PHI + 2].tolist()}
             why = shape_stop(meas[M_PHI : M_PHI + 2], margin, float(cref.t[i]))
             if why is not None:
                 return i + 1, why

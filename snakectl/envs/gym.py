@@ -7,8 +7,9 @@
 
 Observations are a ``Dict`` of the task's arrays, actions a ``Box`` of the two joint rates
 (rad/s). ``rgb_array`` frames come from dm_control's offscreen renderer, by default through the
-scene's ``track`` camera; set ``MUJOCO_GL=egl`` before MuJoCo is first imported on a machine
-without a display.
+scene's ``track`` camera; without a display they need MuJoCo's EGL back end, which
+``import snakectl.envs`` selects when it comes before MuJoCo's first import (or set
+``MUJOCO_GL=egl``).
 """
 
 from __future__ import annotations

@@ -26,7 +26,7 @@ def dm_environment(env):
     """
     inner = getattr(env, "unwrapped", env)
     inner = getattr(inner, "_env", inner)  # shimmy keeps the dm_control environment there
-    if not hasattr(inner, "task") or not hasattr(getattr(inner, "task", None), "observation_of"):
+    if not hasattr(getattr(inner, "task", None), "observation_of"):
         raise TypeError(
             f"{type(env).__name__} is not a snakectl environment: give one made by snakectl.envs.load "
             "or gymnasium.make('snakectl/Tracking-v0') (one environment, not a vector of them)"

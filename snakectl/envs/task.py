@@ -50,7 +50,7 @@ from snakectl.core.stop import StopReason
 from snakectl.kinematics.snake import near_singular
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, PlantError
 from snakectl.reference.table import ReferenceSamples
-from snakectl.sim.record import CHUNK
+from snakectl.sim.zoh import reference_chunk
 
 #: Position error within which the reward's position factor is 1, m.
 POSITION_BOUND_M = 0.1
@@ -124,14 +124,13 @@ class Tracking(base.Task):
     # -- the reference on the control instants ------------------------------------------------
     def samples(self) -> tuple[ReferenceSamples, int]:
         """The reference chunk holding the current instant and the instant's index in it: the
-        chunks of :func:`snakectl.sim.zoh.run_zoh` (``CHUNK`` instants each), sampled as it does."""
+        chunks of :func:`snakectl.sim.zoh.run_zoh`, sampled as it samples them
+        (:func:`~snakectl.sim.zoh.reference_chunk`)."""
         if self._stream is None:
             raise RuntimeError("the environment has not been reset yet: call its reset() first")
         k = self.instant
         if self._chunk is None or not self._k0 <= k < self._k0 + self._chunk.t.size:
-            self._k0 = (k // CHUNK) * CHUNK
-            k1 = min(self.n_steps, self._k0 + CHUNK)
-            self._chunk = self._stream.sample(np.arange(self._k0, k1) * self.dt)
+            self._k0, self._chunk = reference_chunk(self._stream, k, self.n_steps, self.dt)
         return self._chunk, k - self._k0
 
     def observation_of(self, physics) -> Observation:

@@ -99,7 +99,7 @@ def run_zoh(
         stream = ref.stream()
 
         def chunk_of(k0, k1):
-            return stream.sample(np.arange(k0, k1) * dt)
+            return reference_chunk(stream, k0, n, dt)[1]
 
     use_kernel = compiled and channel is None and hasattr(plant, "run_compiled")
     kernel = controller.compiled() if use_kernel else None
@@ -154,6 +154,24 @@ def run_zoh(
     except KeyboardInterrupt:  # between chunks
         why = interrupted_stop(max(0, k0 - 1) * dt)
     return recorder.result(why, wall)  # re-raises the interrupt if it came before any sample
+
+
+def reference_chunk(stream, k: int, n: int, dt: float) -> tuple[int, ReferenceSamples]:
+    """The reference on the chunk of control instants that holds instant k, sampled as the loop
+    samples it: ``(k0, samples)`` for the instants ``k0 .. min(n, k0 + CHUNK) - 1``, ``k0`` the
+    multiple of ``CHUNK`` at or below k (another loop over the same instants, an environment's,
+    gets the same numbers from it).
+
+    Parameters
+    ----------
+    stream : the reference's ``stream()``
+    k, n : int
+        The instant and the run's number of instants.
+    dt : float
+        Control period, s.
+    """
+    k0 = (k // CHUNK) * CHUNK
+    return k0, stream.sample(np.arange(k0, min(n, k0 + CHUNK)) * dt)
 
 
 #: Stops detected on the sample itself (its measurement or its command): that sample is kept.
@@ -273,4 +291,4 @@ def _run_compiled(plant, kernel, ref, dt, stop, state, ctrl, tns, final, k0, n, 
     return k, why
 
 
-__all__ = ["run_zoh"]
+__all__ = ["reference_chunk", "run_zoh"]

@@ -398,15 +398,10 @@ class MujocoPlant:
     def _physics_state(self) -> tuple:
         """What every physics kernel takes, in its order: the raw model and data pointers, the
         MjData arrays it reads and writes, the plant's layout and state, the current log block
-        (built again only when the block or the state arrays change: the arrays are views of one
-        MjData, and an environment steps the plant from Python at every control instant)."""
-        cached = self._phys
-        if (
-            cached is not None
-            and cached[-1] is self._blocks[-1]
-            and cached[9] is self._st
-            and cached[1] == self.data._address
-        ):
+        (built again only when the log block changes: the arrays are views of one MjData, and an
+        environment steps the plant from Python at every control instant)."""
+        cached = self._phys  # reset and a deep copy drop it; a new log block replaces it
+        if cached is not None and cached[-1] is self._blocks[-1]:
             return cached
         d = self.data
         self._phys = (
