@@ -1,12 +1,12 @@
 # The simulation of Section V of Morin & Samson: the TF law (24) without pre-compensation of
 # eta_r_dot, gamma* = pi/3, k_g = 1, k_eta = 3, the Section V transverse function, and the
-# paper's table of reference velocities (row 3 read as 0.4 - 0.05 (t - 13): see the README).
+# paper's table of reference velocities (row 3 read as 0.4 - 0.05 (t - 13): see docs/mathematics.md).
 name: paper_section5
 description: >
   Section V of the paper on the exact kinematic model: forward motion with a ramped turn,
   straight line, turn in place, lateral motion, reversing turns, rest.
 duration: 60.0
-control_rate_hz: 2000.0      # RK4 step 0.5 ms (1 kHz agrees to 0.1 %: README)
+control_rate_hz: 2000.0      # RK4 step 0.5 ms (1 kHz agrees to 0.1 %: docs/running.md)
 control_mode: continuous    # the paper's continuous-time feedback
 seed: 0
 plant:
@@ -38,7 +38,7 @@ outputs:
   figures: true
 # Regression bounds: what the paper claims (no singular shape; exponential convergence at k_g
 # where eta_r is constant; ||z|| bounded but not vanishing while eta_r varies; z continuous
-# except where eta_r jumps) and what was measured (README), with about 10 % of margin.
+# except where eta_r jumps) and what was measured (docs/paper.md), with about 10 % of margin.
 expect:
   - {metric: completed, equals: true}
   - {metric: phi_abs_max_rad, max: 2.9416, note: "pi - 0.2; measured 2.745"}

@@ -18,7 +18,7 @@
 #   7      51 - 55         16         64.0    9.4%    0.089      0.71
 #   8      55 - 60          4         28.4    4.2%    0.044      0.48
 # 679 s simulated against the 1920 s of the uniform s = 32 (paper_section5_mujoco_slow.yaml); the
-# turn in place and the lateral shift take half of it. README: "A slow-down per row".
+# turn in place and the lateral shift take half of it. docs/physics.md: "A slow-down per row".
 name: paper_section5_mujoco_fast
 description: >
   The paper's scenario on MuJoCo contact physics with a per-row slow-down, blends and ramps of the

@@ -2,7 +2,7 @@
 # (time_scale: times x s, velocities / s, ramp slopes / s^2, gains / s, beta / s^2), friction
 # coefficient 1. 32 is the smallest of the slow-downs tried (8, 16, 32) at which the worst
 # wheel's lateral slip RMS stays under 0.5 % of the mid-segment speed and no wheel lifts off;
-# the README gives the figures. 1920 s simulated; control at 250 Hz (= 8 kHz at the paper's speed), physics at 1 kHz.
+# docs/physics.md gives the figures. 1920 s simulated; control at 250 Hz (= 8 kHz at the paper's speed), physics at 1 kHz.
 name: paper_section5_mujoco_slow
 description: >
   The paper's scenario on MuJoCo contact physics, 32 times slower: the regime in which the
@@ -37,7 +37,7 @@ initial:
   phi: nominal
 outputs:
   record_rate_hz: 10.0
-# Regression bounds: the non-slip regime (measured 0.050 % and no lift-off; README) and the
+# Regression bounds: the non-slip regime (measured 0.050 % and no lift-off; docs/physics.md) and the
 # tracking of the kinematic plant, with about 10 % of margin on the measured figures.
 expect:
   - {metric: completed, equals: true}
@@ -47,5 +47,5 @@ expect:
   - {metric: phi_abs_max_rad, max: 2.9416, note: "pi - 0.2; measured 2.751"}
   - {metric: phi_gap_min_rad, min: 0.2, note: "measured 0.355"}
   - {metric: position_error_max_m, window: 3, max: 0.85, note: "kinematic 0.767; measured 0.766"}
-  - {metric: position_error_max_m, window: 6, max: 1.95, note: "measured 1.741 (kinematic 0.71: README)"}
+  - {metric: position_error_max_m, window: 6, max: 1.95, note: "measured 1.741 (kinematic 0.71: docs/physics.md)"}
   - {metric: position_error_max_m, max: 1.95, note: "measured 1.741"}

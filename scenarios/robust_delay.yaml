@@ -2,7 +2,7 @@
 # at 1 kHz on the exact kinematic plant with a loop delay of 4 ms (2 ms from the sensors, 2 ms
 # to the actuators, exact FIFOs) and joint servos that saturate at 25 rad/s and slew at most
 # 1000 rad/s^2. The same run without the block: max ||z|| = 0.234; the loop keeps within twice
-# that up to about 5 ms of delay (README, "Robustness").
+# that up to about 5 ms of delay (docs/studies.md, "Robustness").
 name: robust_delay
 description: >
   Paper's reference (t < 44 s), 1 kHz digital TF law, 2 + 2 ms delay, rate and slew limited servos.

@@ -3,8 +3,8 @@
 # controller at 1 kHz on the exact kinematic plant, reading noisy sensors: white Gaussian noise
 # of 2 cm on the position of R_c, 0.02 rad on its heading, 0.01 rad on the joint angles (and
 # 0.05 rad/s on their rates, which the TF law does not read), a heading bias of 5 mrad, and
-# 12-bit joint encoders. The same run without the block: max ||z|| = 0.234 (see the README's
-# "Robustness" section for the noise level at which the loop breaks).
+# 12-bit joint encoders. The same run without the block: max ||z|| = 0.234 (see
+# docs/studies.md, "Robustness", for the noise level at which the loop breaks).
 name: robust_noise
 description: >
   Paper's reference (t < 44 s), 1 kHz digital TF law, noisy and biased sensors, 12-bit encoders.

@@ -2,7 +2,7 @@
 # rough ground: a seeded height field of 0.5 mm RMS with bumps of about 0.5 m, each wheel's
 # friction coefficient drawn from [0.6, 1.0], and a 1 kg payload riding 5 cm above the head axle.
 # The floor is level: on a rough floor tilted by even 1 degree the rigid snake does not come to
-# rest on its wheels (README, "Robustness"), and validate refuses it. On the flat floor the same
+# rest on its wheels (docs/studies.md, "Robustness"), and validate refuses it. On the flat floor the same
 # run gives max ||z|| = 0.049 and a position error of 0.719 m (straight_line.yaml).
 name: robust_terrain
 description: >

@@ -1,7 +1,7 @@
 """Benchmark of a study's execution: the local pool with 1 and 2 workers and a Dask local cluster.
 
 A 16-point kinematic study (the paper's scenario, 4 x 4 over eps and k_g, the full 60 s with the
-controller at 2 kHz: about 3 s of work per point on the README's machine; no figures or
+controller at 2 kHz: about 3 s of work per point on the machine of docs/performance.md; no figures or
 recordings) is swept, alternately, with
 
 * the local pool, 1 worker (the baseline);

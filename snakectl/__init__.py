@@ -2,10 +2,11 @@
 
 The package is layered, lower layers knowing nothing of higher ones::
 
-    core, lie < kinematics < control, reference < plants < sim < analysis < io < study, envs < cli
+    core, lie < kinematics < control, reference < plants < sim < analysis < io < study, envs < api < cli
 
-The names below are the public way in for scripts and extensions (``docs/extending.md``); they
-are loaded on first use, so that importing a low layer does not import the high ones.
+The names below are the public way in for scripts, notebooks (``docs/python.md``) and extensions
+(``docs/extending.md``); they are loaded on first use, so that importing a low layer does not
+import the high ones.
 """
 
 from importlib import import_module
@@ -25,9 +26,17 @@ _PUBLIC = {
     "PlantError": "snakectl.plants.base",
     "Geometry": "snakectl.plants.base",
     "STATE": "snakectl.plants.base",
-    "load_scenario": "snakectl.io.loading",
+    "Scenario": "snakectl.io.scenario",
     "run_scenario": "snakectl.io.run",
     "ScenarioError": "snakectl.io.errors",
+    "RunWriteError": "snakectl.io.errors",
+    "load_scenario": "snakectl.api.scenario",
+    "run": "snakectl.api.run",
+    "Run": "snakectl.api.run",
+    "sweep": "snakectl.api.study",
+    "Study": "snakectl.api.study",
+    "compare": "snakectl.api.compare",
+    "Comparison": "snakectl.api.compare",
 }
 
 __all__ = sorted(_PUBLIC)

@@ -208,9 +208,9 @@ def _signalled(got: tuple[int, ...], name: str, out: Path, rest: list[str]) -> i
 
 def _run_all(args, check: bool) -> int:
     from snakectl.analysis.checks import check_expectations
+    from snakectl.api.run import run
+    from snakectl.api.scenario import load_scenario
     from snakectl.io.budget import check_budget
-    from snakectl.io.loading import load_scenario
-    from snakectl.io.run import run_scenario
 
     if args.out is not None and not args.out.strip():
         raise ScenarioError(
@@ -231,7 +231,9 @@ def _run_all(args, check: bool) -> int:
         bar = _Progress(scen.spec.name, args.progress)
         n0 = len(signals.received())
         try:
-            outcome = run_scenario(scen, out, progress=bar, on_start=bar.started, on_phase=bar.phase)
+            outcome = run(
+                scen, out, progress=bar, on_start=bar.started, on_phase=bar.phase, on_interrupt="return"
+            )
             bar.done()
         except KeyboardInterrupt:  # a signal where the run could not catch it (e.g. a second one)
             bar.done()
@@ -329,7 +331,7 @@ def _cmd_episode(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from snakectl.io.loading import load_scenario
+    from snakectl.api.scenario import load_scenario
 
     status = EXIT_OK
     overrides = _overrides(args)
@@ -349,8 +351,8 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_view(args) -> int:
+    from snakectl.api.scenario import load_scenario
     from snakectl.io.live import display_problem, view_scenario
-    from snakectl.io.loading import load_scenario
 
     scen = load_scenario(args.scenario, _overrides(args))
     if scen.spec.plant.type != "mujoco":
@@ -379,21 +381,20 @@ def _cmd_view(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from snakectl.io.compare import compare_runs
+    from snakectl.api.compare import compare
 
     if len(args.runs) < 2:
         raise ScenarioError(
             "snakectl compare", "RUN_DIR", "a comparison needs two run folders or more.", "give two or more."
         )
-    out = Path(args.out or "runs/compare")
-    written = compare_runs(args.runs, out)
-    for name in written:
-        print(out / name)
+    result = compare(args.runs, args.out or None)
+    for path in [*result.figures, result.recording]:
+        print(path)
     return EXIT_OK
 
 
 def _cmd_fastest(args) -> int:
-    from snakectl.io.loading import load_scenario
+    from snakectl.api.scenario import load_scenario
     from snakectl.study.fastest import Criteria, scenario_text, search_fastest, split_heads
 
     scen = load_scenario(args.scenario, _overrides(args))  # refuses a bad file before any run
@@ -607,29 +608,16 @@ class _SweepProgress:
 
 
 def _cmd_sweep(args) -> int:
+    from snakectl.api.study import check_executor, sweep
     from snakectl.study.points import load_study
-    from snakectl.study.pool import LocalPool
-    from snakectl.study.sweep import check_folder, sweep
+    from snakectl.study.sweep import check_folder
 
-    if args.workers is not None and args.workers < 1:
-        raise ScenarioError(
-            "--workers", None, f"must be at least 1 (got {args.workers}).", "give e.g. --workers 2."
-        )
-    if args.workers is not None and args.scheduler:
-        raise ScenarioError(
-            "--workers", None, "the local pool's size means nothing with --scheduler.", "give one of them."
-        )
-    if args.security and not args.scheduler:
-        raise ScenarioError(
-            "--security",
-            None,
-            "TLS settings are for a Dask scheduler.",
-            "give --scheduler tls://HOST:PORT too.",
-        )
+    scheduler = args.scheduler or None  # --scheduler '' is the local pool, as it always was
+    check_executor(args.workers, scheduler, args.security)
     study = load_study(args.study)
-    out = Path(args.out) if args.out else Path("runs") / f"study-{study.name}"
     if args.out is not None and not args.out.strip():
         raise ScenarioError("--out", None, "the output folder is empty.", "give --out a folder path.")
+    out = Path(args.out) if args.out else Path("runs") / f"study-{study.name}"
     if args.redraw:
         from snakectl.study.sweep import redraw
 
@@ -638,8 +626,8 @@ def _cmd_sweep(args) -> int:
             f"{study.name}: {len(names)} figure(s) drawn from {out / 'results.parquet'}: {', '.join(names)}"
         )
         return EXIT_OK
-    check_folder(out, study, args.resume)
     if args.dry_run:
+        check_folder(out, study, args.resume)
         print(
             f"{args.study}: valid ({study.name}: {len(study.points)} points over "
             f"{', '.join(study.swept) or 'nothing'}; base {study.base})"
@@ -652,77 +640,48 @@ def _cmd_sweep(args) -> int:
         if len(study.points) > 20:
             print(f"  ... and {len(study.points) - 20} more")
         return EXIT_OK
-    if args.scheduler:
-        executor = _dask_executor(args.scheduler, args.security)
-    else:
-        executor = LocalPool(args.workers, out / "workers")
     bar = _SweepProgress(study.name, args.progress)
-    outcome = sweep(study, out, executor, resume=args.resume, on_row=bar)
+    result = sweep(
+        study,
+        args.workers,
+        scheduler,
+        out=out,
+        resume=args.resume,
+        security=args.security,
+        on_row=bar,
+    )
     bar.done()
-    failed = outcome.failed
+    rows, failed = result.results, result.failed
     print(
-        f"{study.name}: {outcome.status}; {len(outcome.rows)} of {len(study.points)} points in the table, "
-        f"{len(outcome.rows) - len(failed)} completed, {len(failed)} not"
-        + (f" ({', '.join(sorted({str(r['stop_reason']) for r in failed}))})" if failed else "")
+        f"{study.name}: {result.status}; {len(rows)} of {len(study.points)} points in the table, "
+        f"{len(rows) - len(failed)} completed, {len(failed)} not"
+        + (f" ({', '.join(sorted({str(r) for r in failed['stop_reason']}))})" if len(failed) else "")
         + f" -> {out / 'results.parquet'}"
-        + (f"; figures: {', '.join(outcome.figures)}" if outcome.figures else ""),
+        + (f"; figures: {', '.join(result.info['figures'])}" if result.info.get("figures") else ""),
         flush=True,
     )
-    if outcome.signum is not None:
+    if result.signum is not None:
         print(
-            f"snakectl: {signals.name(outcome.signum)} received: the study stopped; its table holds the "
+            f"snakectl: {signals.name(result.signum)} received: the study stopped; its table holds the "
             "points "
             f"that finished (--resume continues it).",
             file=sys.stderr,
         )
-        return signals.exit_status(outcome.signum)
-    if outcome.status == "incomplete":
+        return signals.exit_status(result.signum)
+    if result.status == "incomplete":
         print(
-            f"snakectl: {len(study.points) - len(outcome.rows)} point(s) have no row: the executor lost "
+            f"snakectl: {len(study.points) - len(rows)} point(s) have no row: the executor lost "
             "them (see the workers' logs); --resume runs them.",
             file=sys.stderr,
         )
         return EXIT_RUN_STOPPED
-    return EXIT_RUN_STOPPED if failed else EXIT_OK
-
-
-def _dask_executor(address: str, security_file: str | None):
-    from urllib.parse import urlparse
-
-    from snakectl.study.cluster import DaskExecutor, load_security
-
-    url = urlparse(address if "://" in address else f"tcp://{address}")
-    if url.scheme not in ("tcp", "tls") or not url.hostname or url.port is None:
-        raise ScenarioError(
-            "--scheduler",
-            None,
-            f"{address!r} is not a Dask scheduler address.",
-            "give tcp://HOST:PORT or tls://HOST:PORT.",
-        )
-    security = load_security(security_file)
-    if url.scheme == "tcp" and url.hostname not in ("127.0.0.1", "localhost", "::1"):
-        print(
-            f"snakectl: warning: {address} is reached without TLS: anyone who can reach that scheduler "
-            "can run "
-            "code on its workers. Use tls:// with --security on any network you do not fully trust.",
-            file=sys.stderr,
-        )
-    try:
-        return DaskExecutor(address, security)
-    except Exception as exc:  # OSError, TimeoutError, or TLS refused (e.g. tls:// without certificates)
-        raise ScenarioError(
-            "--scheduler",
-            None,
-            f"no Dask scheduler answered at {address} ({exc}).",
-            "start one (dask scheduler --host HOST) and its workers, or check the address and the TLS "
-            "settings.",
-        ) from None
+    return EXIT_RUN_STOPPED if len(failed) else EXIT_OK
 
 
 #: Most samples of alpha per eta_r (n_theta x n_rot): two float64 grids of 80 MB each.
 MAX_TF_GRID = 10_000_000
 #: Most evaluations of H a tf-check may make (samples x distinct eta_r): about 4 us each on
-#: the README's machine, so 1e8 is about 7 minutes.
+#: the machine of docs/performance.md, so 1e8 is about 7 minutes.
 MAX_TF_EVALUATIONS = 100_000_000
 #: Most instants at which the reference is sampled for its shapes (duration / step).
 MAX_TF_TIMES = 1_000_000
@@ -777,8 +736,8 @@ def _check_tf_args(args) -> None:
 
 
 def _cmd_tf_check(args) -> int:
+    from snakectl.api.scenario import load_scenario
     from snakectl.control.tf.certificate import certify
-    from snakectl.io.loading import load_scenario
     from snakectl.reference.table import visited_shapes
 
     _check_tf_args(args)

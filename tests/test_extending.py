@@ -96,13 +96,13 @@ def test_the_registered_controller_is_part_of_the_schema(registered, tmp_path):
     path = scenario(tmp_path)
     assert snakectl.load_scenario(path).spec.controller.k == 2.0
     with pytest.raises(ScenarioError) as info:
-        snakectl.load_scenario(path, {"controller.kk": 1.0})
+        snakectl.load_scenario(path, **{"controller.kk": 1.0})
     assert info.value.key == "controller.kk" and "did you mean 'k'" in info.value.fix
     with pytest.raises(ScenarioError) as info:  # no time_scaled method: time_scale refused
-        snakectl.load_scenario(path, {"time_scale": 2.0})
+        snakectl.load_scenario(path, time_scale=2.0)
     assert info.value.key == "time_scale"
     with pytest.raises(ScenarioError) as info:  # no continuous form
-        snakectl.load_scenario(path, {"control_mode": "continuous"})
+        snakectl.load_scenario(path, control_mode="continuous")
     assert info.value.key == "control_mode"
 
 
@@ -225,7 +225,7 @@ def test_plant_then_set_both_apply(registered, tmp_path, capsys):
     from snakectl.cli import _overrides, build_parser
 
     args = build_parser().parse_args(["run", "x.yaml", "--plant", "mujoco", "--set", "plant.friction=0.5"])
-    plant = snakectl.load_scenario(scenario(tmp_path), _overrides(args)).spec.plant
+    plant = snakectl.load_scenario(scenario(tmp_path), **_overrides(args)).spec.plant
     assert plant.type == "mujoco" and plant.friction == 0.5
 
 

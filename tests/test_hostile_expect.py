@@ -140,7 +140,7 @@ def test_every_kind_of_bound_holds_on_a_real_run(tmp_path: Path):
             elif isinstance(v, int | float | bool | str) and k not in ("windows", "breakpoints"):
                 yield ".".join((*path, k))
 
-    skip = ("versions", "files", "command", "scenario_file")
+    skip = ("versions", "files", "command", "scenario_file", "timeseries_units")  # not results
     paths = [p for p in leaves(summary, ()) if p.split(".")[0] not in skip]
     assert "metrics.z_norm_max" in paths and "completed" in paths
     for p in paths:

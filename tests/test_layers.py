@@ -1,9 +1,9 @@
 """The package's architecture, enforced: imports go one way, and nobody imports a private name.
 
 Every module belongs to a layer (its first sub-package under ``snakectl``); it may import from its
-own layer and from lower ones only. The order is the one of the README's layout section::
+own layer and from lower ones only. The order is the one of ``docs/layout.md``::
 
-    core, lie < kinematics < control, reference < plants < sim < analysis < io < study, envs < cli
+    core, lie < kinematics < control, reference < plants < sim < analysis < io < study, envs < api < cli
 """
 
 import ast
@@ -26,7 +26,8 @@ LAYERS = {
     "io": 6,
     "study": 7,
     "envs": 7,
-    "cli": 8,
+    "api": 8,
+    "cli": 9,
 }
 #: The package's front door (it loads the public names lazily, from every layer).
 FRONT = "snakectl"

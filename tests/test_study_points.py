@@ -3,6 +3,7 @@ every point validated against the scenario schema before anything runs."""
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -255,3 +256,23 @@ def test_resume_refuses_another_study_s_folder(tmp_path):
     with pytest.raises(ScenarioError) as err:
         check_folder(out, s, resume=False)
     assert "--resume" in err.value.message
+
+
+def test_the_study_key_table_is_generated_from_the_schema_and_current():
+    from snakectl.study import schema_doc
+
+    readme = (ROOT / "studies" / "README.md").read_text()
+    assert schema_doc.render(readme) == readme, (
+        "studies/README.md's key table is stale: run python -m snakectl.study.schema_doc --write"
+    )
+    documented = set(re.findall(r"^\| `([^`]+)` \|", readme, flags=re.M))
+    for key in (
+        "name",
+        "base",
+        "grid",
+        "seeds",
+        "timeout_s",
+        "random.keys.KEY.std",
+        "outputs.figures[k].kind",
+    ):
+        assert key in documented, key

@@ -99,7 +99,21 @@ def register(kind: str, type: str, spec: type, factory: Callable, summary: str =
 
 
 def unregister(kind: str, type: str) -> None:
-    """Remove a registered component (for tests and notebooks that register one for a while)."""
+    """Remove a registered component (for tests and notebooks that register one for a while).
+
+    Parameters
+    ----------
+    kind : str
+        ``"controller"``, ``"plant"`` or ``"generator"`` (a reference generator): the kind it was
+        registered as.
+    type : str
+        The name scenarios give it (their ``type`` key).
+
+    Raises
+    ------
+    KeyError
+        No such component is registered.
+    """
     global _version
     del _ENTRIES[kind][type]
     _version += 1

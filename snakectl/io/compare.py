@@ -24,12 +24,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from snakectl.io.errors import ScenarioError
+from snakectl.io.figures import subplots
 
 _DPI = 130
 #: The time axis: a time-scaled run is drawn on the clock of the scenario it slows down.
@@ -78,13 +76,23 @@ class RunData:
         return self.paper_time(self.ts["t"])
 
 
-def read_run(folder) -> RunData:
-    """A run folder's summary and time series.
+def read_summary(folder) -> dict:
+    """A run folder's summary.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A folder that ``snakectl run`` (or :func:`snakectl.run`) wrote.
+
+    Returns
+    -------
+    dict
+        The content of its ``summary.json``.
 
     Raises
     ------
     ScenarioError
-        When the folder is not a run folder snakectl wrote (missing or unreadable files).
+        When the folder is not a run folder snakectl wrote (missing or unreadable summary).
     """
     folder = Path(folder)
     summary_path = folder / "summary.json"
@@ -103,11 +111,23 @@ def read_run(folder) -> RunData:
             "give folders that `snakectl run` wrote (e.g. runs/paper_section5).",
         )
     try:
-        summary = json.loads(summary_path.read_text())
+        return json.loads(summary_path.read_text())
     except (OSError, ValueError) as exc:
         raise ScenarioError(
             str(summary_path), None, f"the summary cannot be read ({exc}).", "run the scenario again."
         ) from None
+
+
+def read_run(folder) -> RunData:
+    """A run folder's summary and time series.
+
+    Raises
+    ------
+    ScenarioError
+        When the folder is not a run folder snakectl wrote (missing or unreadable files).
+    """
+    folder = Path(folder)
+    summary = read_summary(folder)
     npz = folder / "timeseries.npz"
     try:
         with np.load(npz) as f:
@@ -135,19 +155,18 @@ def _unique_labels(runs: list[RunData]) -> list[RunData]:
 
 
 def _colors(n):
-    cmap = plt.get_cmap("tab10")
+    cmap = matplotlib.colormaps["tab10"]
     return [cmap(i % 10) for i in range(n)]
 
 
 def _finish(fig, path: Path) -> str:
     fig.tight_layout()
     fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
     return path.name
 
 
 def figure_z(runs, path) -> str:
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = subplots(figsize=(8, 4))
     for r, c in zip(runs, _colors(len(runs)), strict=True):
         if "z_norm" in r.ts:
             ax.semilogy(r.t, np.maximum(r.ts["z_norm"], 1e-16), color=c, label=r.label)
@@ -158,7 +177,7 @@ def figure_z(runs, path) -> str:
 
 
 def figure_errors(runs, path) -> str:
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, (a1, a2) = subplots(2, 1, figsize=(8, 6), sharex=True)
     for r, c in zip(runs, _colors(len(runs)), strict=True):
         a1.plot(r.t, r.ts["position_error"], color=c, label=r.label)
         a2.plot(r.t, r.ts["heading_error"], color=c, label=r.label)
@@ -171,7 +190,7 @@ def figure_errors(runs, path) -> str:
 
 
 def figure_shape(runs, path) -> str:
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, axes = subplots(2, 1, figsize=(8, 6), sharex=True)
     for r, c in zip(runs, _colors(len(runs)), strict=True):
         for i, ax in enumerate(axes):
             ax.plot(r.t, r.ts["phi"][:, i], color=c, label=r.label)
@@ -187,7 +206,7 @@ def figure_shape(runs, path) -> str:
 
 
 def figure_slip(runs, path) -> str:
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, (a1, a2) = subplots(2, 1, figsize=(8, 6), sharex=True)
     without = []
     for r, c in zip(runs, _colors(len(runs)), strict=True):
         if "slip_t" not in r.ts:
@@ -240,7 +259,8 @@ def check_runs(runs) -> None:
                 str(r.folder),
                 "recording.rrd",
                 "the run folder has no recording (a study point kept with artifacts: none or failed?).",
-                "run the scenario again with `snakectl run`, which writes its recording.",
+                "run the scenario again with `snakectl run` (or snakectl.run with record=True), which "
+                "writes its recording.",
             )
 
 
@@ -311,4 +331,12 @@ def compare_runs(folders, out) -> list[str]:
     return written
 
 
-__all__ = ["COMPARE_FILES", "RunData", "check_runs", "compare_runs", "merge_recordings", "read_run"]
+__all__ = [
+    "COMPARE_FILES",
+    "RunData",
+    "check_runs",
+    "compare_runs",
+    "merge_recordings",
+    "read_run",
+    "read_summary",
+]

@@ -13,10 +13,8 @@ import itertools
 from pathlib import Path
 
 import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from snakectl.kinematics.snake import segment_poses
 from snakectl.plants.base import Geometry
@@ -26,6 +24,31 @@ _DPI = 130
 ENVELOPE_BINS = 2000
 #: Most points of a drawn x-y path.
 PATH_POINTS = 20000
+
+
+#: The keywords of :func:`subplots` that go to the figure, not to its axes.
+_FIGURE_KEYS = ("figsize", "layout", "dpi")
+
+
+def subplots(nrows: int = 1, ncols: int = 1, **kw):
+    """A figure and its axes made outside pyplot: no global figure registry and no backend
+    chosen, so that a notebook that imports snakectl keeps its own (inline) backend.
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        The grid of axes.
+    **kw
+        ``figsize`` (in), ``layout``, ``dpi`` for the figure; the rest for
+        :meth:`matplotlib.figure.Figure.subplots` (``sharex``, ``squeeze``, ...).
+
+    Returns
+    -------
+    fig : Figure
+    axes : Axes or ndarray of Axes
+    """
+    fig = Figure(**{k: kw.pop(k) for k in _FIGURE_KEYS if k in kw})
+    return fig, fig.subplots(nrows, ncols, **kw)
 
 
 def envelope(t, y, bins: int = ENVELOPE_BINS):
@@ -75,7 +98,7 @@ def _breaklines(ax, breakpoints):
 
 def figure_z_norm(t, z_norm, breakpoints, path: Path) -> Path:
     """Fig. 2: ||z|| against time, on a linear and on a log axis."""
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, (a1, a2) = subplots(2, 1, figsize=(8, 6), sharex=True)
     for ax in (a1, a2):
         _breaklines(ax, breakpoints)
         ax.plot(*envelope(t, z_norm), color="C0", lw=1.0)
@@ -87,7 +110,6 @@ def figure_z_norm(t, z_norm, breakpoints, path: Path) -> Path:
     a1.set_title("Fig. 2 - norm of the tracking error z = (z_g, z_eta)")
     fig.tight_layout()
     fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
     return path
 
 
@@ -132,13 +154,13 @@ def figure_paths(
     if t[-1] > 12 * every_s:
         every_s = float(10 ** np.ceil(np.log10(t[-1] / 12)))
         every_s *= 0.5 if t[-1] / (0.5 * every_s) <= 12 else 1.0
-    fig, ax = plt.subplots(figsize=(8, 7))
+    fig, ax = subplots(figsize=(8, 7))
     (gr_path,) = _thin(g_r)
     (g_path,) = _thin(g)
     ax.plot(gr_path[:, 0], gr_path[:, 1], ":", color="C3", lw=1.5, label="reference origin (x_r, y_r)")
     ax.plot(g_path[:, 0], g_path[:, 1], "--", color="C0", lw=1.0, label="robot P_c (x, y)")
     snaps = np.arange(0.0, t[-1] + 1e-9, every_s)
-    cmap = plt.get_cmap("viridis")
+    cmap = matplotlib.colormaps["viridis"]
     for i, ts in enumerate(snaps):
         k = int(np.argmin(np.abs(t - ts)))
         col = cmap(i / max(1, len(snaps) - 1))
@@ -155,13 +177,12 @@ def figure_paths(
     ax.set_title(f"Fig. 3 - paths; snake and reference frame every {every_s:g} s")
     fig.tight_layout()
     fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
     return path
 
 
 def figure_shape(t, phi, phi_r, breakpoints, path: Path) -> Path:
     """Fig. 4: reference and actual joint angles against time."""
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = subplots(figsize=(8, 4.5))
     _breaklines(ax, breakpoints)
     ax.plot(*envelope(t, phi[:, 0]), color="C0", lw=0.8, label="phi_1")
     ax.plot(*envelope(t, phi[:, 1]), color="C1", lw=0.8, label="phi_2")
@@ -176,7 +197,6 @@ def figure_shape(t, phi, phi_r, breakpoints, path: Path) -> Path:
     ax.set_title("Fig. 4 - shape angles phi (oscillating) and phi_r (piecewise smooth); +-pi dotted")
     fig.tight_layout()
     fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
     return path
 
 

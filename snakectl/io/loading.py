@@ -297,7 +297,7 @@ def _slip_rate(plant) -> float:
     return 1.0 / plant.timestep if rate is None else float(rate)
 
 
-def load_scenario(path, overrides: dict | None = None) -> Scenario:
+def load_scenario(path, overrides: dict | None = None, keywords=frozenset()) -> Scenario:
     """Read, validate and check a scenario file.
 
     Parameters
@@ -308,6 +308,9 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
         Dotted keys to values, applied on top of the file in order (``{"control_rate_hz": 1000}``);
         a :class:`CommandLineValue` is parsed for its key's type first, and an error it causes
         says that it came from the command line.
+    keywords : collection of str
+        The overrides that are a Python caller's keywords (:func:`snakectl.load_scenario`): an
+        error one of them causes says so (``from the keyword duration=-1``).
 
     Returns
     -------
@@ -319,11 +322,13 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
         With the file, the key and the fix, for anything that would make the run meaningless.
     """
     p, text, data = read_mapping(path)
-    cli = {}
+    cli, given = {}, {}
     for dotted, value in (overrides or {}).items():
         if isinstance(value, CommandLineValue):
             cli[dotted] = value.item
             value = typed_override(dotted, value, data, str(p))
+        elif dotted in keywords:
+            given[dotted] = f"{dotted}={value!r}"
         _set_dotted(data, dotted, value, str(p))
     try:
         try:
@@ -337,15 +342,20 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
         plant_from_cli = any(k == "plant" or k.startswith("plant.type") for k in (overrides or {}))
         check_semantics(scen, plant_from_cli=plant_from_cli)
     except ScenarioError as exc:
-        if not cli or exc.origin:
+        if not (cli or given) or exc.origin:
             raise
-        # the user must learn which of the file and the command line to correct
-        blamed = [item for dotted, item in cli.items() if _from_override(exc.key, dotted)]
-        origin = (
-            f"from the command line: --set {blamed[-1]}"
-            if blamed
-            else "with " + ", ".join(f"--set {item}" for item in cli.values()) + " applied"
-        )
+        # the user must learn which of the file and the command line (or the keywords) to correct
+        blamed_cli = [item for dotted, item in cli.items() if _from_override(exc.key, dotted)]
+        blamed_kw = [item for dotted, item in given.items() if _from_override(exc.key, dotted)]
+        if blamed_cli:
+            origin = f"from the command line: --set {blamed_cli[-1]}"
+        elif blamed_kw:
+            origin = f"from the keyword {blamed_kw[-1]}"
+        else:
+            applied = [f"--set {item}" for item in cli.values()] + [
+                f"the keyword {i}" for i in given.values()
+            ]
+            origin = "with " + ", ".join(applied) + " applied"
         raise ScenarioError(exc.path, exc.key, exc.problem, exc.fix, origin=origin) from None
     return scen
 

@@ -45,6 +45,7 @@ from snakectl.io.budget import check_budget, record_stride
 from snakectl.io.errors import RunWriteError, ScenarioError
 from snakectl.io.recording import write_empty_recording, write_recording
 from snakectl.io.scenario import RESERVED_COLUMNS, Scenario
+from snakectl.io.units import timeseries_units
 from snakectl.io.video import VideoError, render_video
 from snakectl.lie.sources import source_hash
 from snakectl.plants.base import PlantError
@@ -754,6 +755,8 @@ def run_scenario(
                 "sigma_min_H_min": _nanmin(ts.get("sigma_min_H", [])),
                 "tf_gap_min": _nanmin(ts.get("tf_gap", [])),
             },
+            # the run folder describes itself: the unit of each column of timeseries.npz
+            "timeseries_units": timeseries_units(ts, result.signals),
             "timing": {
                 "wall_s": result.wall_s,
                 "compile_or_load_s": compile_s,

@@ -22,7 +22,13 @@ from pydantic import BaseModel
 from snakectl.core import registry
 from snakectl.io.schema import UNION_PATHS, models_in, scenario_model
 
-BEGIN = "<!-- keys: generated from the schema by `python -m snakectl.io.schema_doc --write`; do not edit -->"
+
+def marker(module: str) -> str:
+    """The opening marker of a key table that ``python -m MODULE --write`` regenerates."""
+    return f"<!-- keys: generated from the schema by `python -m {module} --write`; do not edit -->"
+
+
+BEGIN = marker("snakectl.io.schema_doc")
 END = "<!-- end of keys -->"
 README = Path(__file__).resolve().parents[2] / "scenarios" / "README.md"
 
@@ -102,6 +108,12 @@ def _is_list(ann) -> bool:
     return any(_is_list(a) for a in typing.get_args(ann))
 
 
+def _is_dict(ann) -> bool:
+    if typing.get_origin(ann) is dict:
+        return True
+    return any(_is_dict(a) for a in typing.get_args(ann))
+
+
 def _rows(model, prefix: str, path: tuple) -> list[tuple[str, str, str, str]]:
     rows = []
     for name, info in model.model_fields.items():
@@ -115,12 +127,42 @@ def _rows(model, prefix: str, path: tuple) -> list[tuple[str, str, str, str]]:
         if not subs:
             rows.append((key, _default(info), _range(info), _meaning(info)))
             continue
-        if _is_list(info.annotation):
+        if _is_list(info.annotation) or _is_dict(info.annotation):
             rows.append((key, _default(info), _range(info), _meaning(info)))
-            rows += _rows(subs[0], key + "[k].", sub_path)
+            inner = key + ("[k]." if _is_list(info.annotation) else ".KEY.")
         else:
-            rows += _rows(subs[0], key + ".", sub_path)
+            inner = key + "."
+        if len(subs) == 1:
+            rows += _rows(subs[0], inner, sub_path)
+            continue
+        # a union of models (the distributions of a random key): one row per key, saying which
+        # alternatives have it and where they differ
+        per_key: dict[str, list] = {}
+        for sub in subs:
+            for row in _rows(sub, inner, sub_path):
+                per_key.setdefault(row[0], []).append((_tag(sub), *row[1:]))
+        for k, alts in per_key.items():
+            _, dflt, rng, meaning = alts[0]
+            if len(alts) > 1 and all(r == f"`{t}`" for t, _, r, _ in alts):  # the tag itself
+                rows.append(
+                    (k, dflt, ", ".join(r for _, _, r, _ in alts), "Which alternative: each has its keys.")
+                )
+                continue
+            if any(r != rng for _, _, r, _ in alts):
+                rng = "; ".join(f"`{t}`: {r or 'any'}" for t, _, r, _ in alts)
+            if len(alts) < len(subs):
+                meaning = ", ".join(f"`{t}`" for t, *_ in alts) + ": " + meaning
+            rows.append((k, dflt, rng, meaning))
     return rows
+
+
+def _tag(model) -> str:
+    """The name an alternative of a union goes by: its one-valued Literal field (``dist``)."""
+    for info in model.model_fields.values():
+        args = typing.get_args(info.annotation)
+        if typing.get_origin(info.annotation) is typing.Literal and len(args) == 1:
+            return str(args[0])
+    return model.__name__
 
 
 def _component_rows(kind: str, prefix: str, info) -> list[tuple[str, str, str, str]]:
@@ -149,36 +191,51 @@ def _component_rows(kind: str, prefix: str, info) -> list[tuple[str, str, str, s
     return rows
 
 
-def key_table() -> str:
-    """The markdown table of every scenario key."""
+def key_table(model=None) -> str:
+    """The markdown table of every key of a settings model (default: the scenario's).
+
+    Parameters
+    ----------
+    model : type of pydantic.BaseModel, optional
+        The model whose fields, nested models included, are the rows.
+
+    Returns
+    -------
+    str
+    """
     lines = ["| key | default | allowed | meaning |", "| --- | --- | --- | --- |"]
-    for key, dflt, rng, meaning in _rows(scenario_model(), "", ()):
+    for key, dflt, rng, meaning in _rows(scenario_model() if model is None else model, "", ()):
         lines.append(f"| `{key}` | {dflt} | {rng} | {meaning} |")
     return "\n".join(lines)
 
 
-def render(readme_text: str) -> str:
-    """The README with its key table replaced by the generated one."""
-    head, sep, rest = readme_text.partition(BEGIN)
+def render(readme_text: str, table: str | None = None, begin: str = BEGIN) -> str:
+    """The README with its key table (between ``begin`` and :data:`END`) replaced by ``table``
+    (default: the scenario's, generated now)."""
+    head, sep, rest = readme_text.partition(begin)
     if not sep or END not in rest:
-        raise ValueError(f"the README has no {BEGIN!r} ... {END!r} section")
+        raise ValueError(f"the README has no {begin!r} ... {END!r} section")
     _, _, tail = rest.partition(END)
-    return f"{head}{BEGIN}\n{key_table()}\n{END}{tail}"
+    return f"{head}{begin}\n{key_table() if table is None else table}\n{END}{tail}"
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description="the scenario key table, generated from the schema")
-    ap.add_argument("readme", nargs="?", default=str(README))
+def main(
+    argv=None, readme: Path = README, table=key_table, begin: str = BEGIN, what: str = "scenario"
+) -> int:
+    """``python -m snakectl.io.schema_doc [--write | --check] [README]``: print, rewrite or check
+    the key table of a README (the study's: :mod:`snakectl.study.schema_doc`)."""
+    ap = argparse.ArgumentParser(description=f"the {what} key table, generated from the schema")
+    ap.add_argument("readme", nargs="?", default=str(readme))
     group = ap.add_mutually_exclusive_group()
     group.add_argument("--write", action="store_true", help="rewrite the table in the README")
     group.add_argument("--check", action="store_true", help="exit 1 if the README's table is stale")
     args = ap.parse_args(argv)
     if not (args.write or args.check):
-        print(key_table())
+        print(table())
         return 0
     path = Path(args.readme)
     text = path.read_text(encoding="utf-8")
-    new = render(text)
+    new = render(text, table(), begin)
     if args.write:
         path.write_text(new, encoding="utf-8")
         return 0

@@ -10,6 +10,9 @@ to it through rerun's viewer client (:class:`rerun.Viewer`).
 :func:`snapshot` opens a ``.rrd`` in it, seeks to a time of ``sim_time``, pauses, and saves the
 whole viewer and each view as PNG; it returns what the viewer said (warnings and errors) and the
 views' own reports of what they failed to draw.
+
+:class:`WebViewer` serves one recording to a browser (a notebook's page) through the same
+binary's web viewer, bound to 127.0.0.1 too.
 """
 
 from __future__ import annotations
@@ -17,8 +20,10 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -109,13 +114,7 @@ class HeadlessViewer:
         import rerun as rr
 
         self.state_dir.mkdir(parents=True, exist_ok=True)
-        env = dict(os.environ)
-        env["CI"] = "1"  # no analytics
-        for kind in ("CONFIG", "CACHE", "DATA", "STATE"):
-            d = self.state_dir / f"xdg_{kind.lower()}"
-            d.mkdir(exist_ok=True)
-            env[f"XDG_{kind}_HOME"] = str(d)
-        env.setdefault("RUST_LOG", "warn")
+        env = _viewer_env(self.state_dir)
         ffmpeg = _ffmpeg_dir(self.state_dir)
         if ffmpeg is not None:  # the viewer decodes H.264 videos with an ffmpeg found on PATH
             env["PATH"] = f"{ffmpeg}{os.pathsep}{env.get('PATH', '')}"
@@ -155,18 +154,134 @@ class HeadlessViewer:
         return path.read_text(errors="replace") if path.is_file() else ""
 
     def __exit__(self, *exc) -> None:
-        if self._proc is not None and self._proc.poll() is None:
-            self._proc.terminate()
-            try:
-                self._proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self._proc.kill()
-                self._proc.wait(timeout=10)
+        _stop(self._proc)
         if self._log is not None:
             self._log.close()
             self._log = None
         if self._own_dir:
             shutil.rmtree(self.state_dir, ignore_errors=True)
+
+
+def _viewer_env(state_dir: Path) -> dict:
+    """The viewer's environment: analytics off, XDG folders of its own under state_dir."""
+    env = dict(os.environ)
+    env["CI"] = "1"  # no analytics
+    for kind in ("CONFIG", "CACHE", "DATA", "STATE"):
+        d = state_dir / f"xdg_{kind.lower()}"
+        d.mkdir(parents=True, exist_ok=True)
+        env[f"XDG_{kind}_HOME"] = str(d)
+    env.setdefault("RUST_LOG", "warn")
+    return env
+
+
+class WebViewer:
+    """Rerun's web viewer serving one recording, bound to 127.0.0.1: for a notebook's page.
+
+    ``rerun --serve-web --bind 127.0.0.1 RECORDING`` from the viewer binary rerun-sdk ships: an
+    HTTP server for the viewer (``http_port``) and a gRPC server holding the recording
+    (``grpc_port``), both on the loopback interface only. The browser that shows the page must
+    run on this machine (or reach the two ports through an ssh tunnel).
+
+    Parameters
+    ----------
+    recording : str or Path
+        The ``.rrd`` file to serve.
+    start_timeout_s : float
+        How long to wait for the viewer to listen, s.
+
+    Attributes
+    ----------
+    url : str
+        The page that opens the recording:
+        ``http://127.0.0.1:HTTP?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3AGRPC%2Fproxy``.
+    """
+
+    def __init__(self, recording, start_timeout_s: float = 30.0):
+        from urllib.parse import quote
+
+        self.recording = Path(recording)
+        self.state_dir = Path(tempfile.mkdtemp(prefix="snakectl-webviewer-"))
+        self.http_port, self.grpc_port = _free_port(), _free_port()
+        grpc = f"rerun+http://127.0.0.1:{self.grpc_port}/proxy"
+        self.url = f"http://127.0.0.1:{self.http_port}?url={quote(grpc, safe='')}"
+        cmd = [
+            str(viewer_binary()),
+            "--serve-web",
+            "--bind",
+            "127.0.0.1",
+            "--web-viewer-port",
+            str(self.http_port),
+            "--port",
+            str(self.grpc_port),
+            str(self.recording),
+        ]
+        self._proc: subprocess.Popen | None = None
+        self._log = None
+        try:  # whatever stops the start (Ctrl-C included) leaves no server behind
+            self._log = open(self.state_dir / "viewer.log", "wb")
+            self._proc = subprocess.Popen(
+                cmd,
+                stdout=self._log,
+                stderr=subprocess.STDOUT,
+                env=_viewer_env(self.state_dir),
+                preexec_fn=_die_with_parent,
+            )
+            deadline = time.monotonic() + start_timeout_s
+            while time.monotonic() < deadline:
+                if self._proc.poll() is not None:
+                    raise ViewerUnavailable(f"the web viewer exited at start:\n{self.process_log()[-2000:]}")
+                if _listening(self.http_port) and _listening(self.grpc_port):
+                    return
+                time.sleep(0.2)
+            raise ViewerUnavailable(f"the web viewer did not listen on 127.0.0.1:{self.http_port} in time")
+        except BaseException:
+            self.close()
+            raise
+
+    @property
+    def running(self) -> bool:
+        """Whether the server process is alive."""
+        return self._proc is not None and self._proc.poll() is None
+
+    def process_log(self) -> str:
+        """What the server wrote to its stdout and stderr so far."""
+        path = self.state_dir / "viewer.log"
+        return path.read_text(errors="replace") if path.is_file() else ""
+
+    def close(self) -> None:
+        """Stop the server and remove its state folder."""
+        _stop(self._proc)
+        self._proc = None
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+        shutil.rmtree(self.state_dir, ignore_errors=True)
+
+
+def _stop(proc: subprocess.Popen | None) -> None:
+    """Terminate a server process, killing it if it does not exit within 10 s."""
+    if proc is not None and proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
+
+
+def _die_with_parent() -> None:
+    """In the server's process before it runs: SIGTERM when the Python process that started it
+    dies, however it dies (a notebook kernel killed leaves no server behind). Linux only."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+
+
+def _listening(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.settimeout(0.5)
+        return s.connect_ex(("127.0.0.1", port)) == 0
 
 
 @dataclass

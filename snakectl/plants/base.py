@@ -65,6 +65,13 @@ class Geometry:
 class PlantError(RuntimeError):
     """The plant cannot go on (singular shape, non-finite state, physics failure).
 
+    Parameters
+    ----------
+    reason : StopReason
+        Why, in the run summary's vocabulary (``stop_reason``).
+    message : str
+        What happened, for the summary's ``stop_message``.
+
     Attributes
     ----------
     reason : StopReason

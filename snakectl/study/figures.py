@@ -13,11 +13,11 @@ import math
 from pathlib import Path
 
 import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import LogNorm, Normalize
+from matplotlib.patches import Rectangle
+
+from snakectl.io.figures import subplots
 
 _SHORT = {
     "tipped_over": "tipped",
@@ -86,7 +86,7 @@ def _line(study, rows, fig_spec, path: Path) -> None:
     x, ys = fig_spec.x, _expand(fig_spec.y, study.n_windows)
     by = fig_spec.by if fig_spec.by is not None else [k for k in study.swept if k != x]
     nr, nc = _grid(len(ys))
-    fig, axes = plt.subplots(
+    fig, axes = subplots(
         nr, nc, figsize=(max(8.0, 5.2 * nc), 3.8 * nr + 1.2), squeeze=False, layout="constrained"
     )
     # where x is not a swept key, each point is labelled with the swept keys the lines do not show
@@ -94,7 +94,7 @@ def _line(study, rows, fig_spec, path: Path) -> None:
     groups = {}
     for r in rows:
         groups.setdefault(tuple(r.get(k) for k in by), []).append(r)
-    cmap = plt.get_cmap("viridis" if len(groups) > 10 else "tab10")
+    cmap = matplotlib.colormaps["viridis" if len(groups) > 10 else "tab10"]
     for ax, y in zip(axes.flat, ys, strict=False):
         done_x, done_y = [], []
         for gi, (g, members) in enumerate(sorted(groups.items(), key=lambda kv: str(kv[0]))):
@@ -161,7 +161,6 @@ def _line(study, rows, fig_spec, path: Path) -> None:
         fontsize=10,
     )
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def _criterion_outline(ax, z, cells, level: float) -> None:
@@ -191,7 +190,7 @@ def _map(study, rows, fig_spec, path: Path) -> None:
     xs, ys = _values(rows, fig_spec.x), _values(rows, fig_spec.y)
     metrics = _expand(fig_spec.metric, study.n_windows)
     nr, nc = _grid(len(metrics))
-    fig, axes = plt.subplots(
+    fig, axes = subplots(
         nr, nc, figsize=(max(6.4, 4.6 * nc + 0.8), 3.6 * nr + 0.8), squeeze=False, layout="constrained"
     )
     cells = {(r.get(fig_spec.x), r.get(fig_spec.y)): r for r in rows}
@@ -213,7 +212,7 @@ def _map(study, rows, fig_spec, path: Path) -> None:
     else:
         norm = Normalize(vmin=finite.min() if finite.size else 0, vmax=finite.max() if finite.size else 1)
     image = None
-    cmap = plt.get_cmap("magma_r")
+    cmap = matplotlib.colormaps["magma_r"]
     for ax, m, z in zip(axes.flat, metrics, grids, strict=False):
         shown = np.where(z > 0, z, np.nan) if fig_spec.log else z
         image = ax.imshow(shown, origin="lower", aspect="auto", cmap=cmap, norm=norm)
@@ -227,9 +226,7 @@ def _map(study, rows, fig_spec, path: Path) -> None:
                     # a row the run never reached has no value; a value of a run that stopped later is real
                     reason = _SHORT.get(r.get("stop_reason"), r.get("stop_reason") or "failed")
                     text = f"{text}\n({reason})" if np.isfinite(z[i, j]) else reason
-                    ax.add_patch(
-                        plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", ec="0.6", lw=0)
-                    )
+                    ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", ec="0.6", lw=0))
                 dark = np.isfinite(shown[i, j]) and sum(cmap(norm(shown[i, j]))[:3]) < 1.4
                 ax.text(j, i, text, ha="center", va="center", fontsize=7, color="white" if dark else "0.1")
         if fig_spec.criterion is not None:
@@ -254,13 +251,12 @@ def _map(study, rows, fig_spec, path: Path) -> None:
     # two lines: a one-panel map is narrower than the legend of its title
     fig.suptitle(f"{study.name}: {fig_spec.name}\n(hatched: the run did not complete{crit})", fontsize=10)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def _distribution(study, rows, fig_spec, path: Path) -> None:
     columns = [c for m in fig_spec.metrics for c in _expand(m, study.n_windows)]
     nr, nc = _grid(len(columns))
-    fig, axes = plt.subplots(nr, nc, figsize=(4.6 * nc, 3.4 * nr), squeeze=False)
+    fig, axes = subplots(nr, nc, figsize=(4.6 * nc, 3.4 * nr), squeeze=False)
     done = [r for r in rows if r.get("completed")]
     for ax, c in zip(axes.flat, columns, strict=False):
         v = np.array([_num(r.get(c)) for r in done])
@@ -295,7 +291,6 @@ def _distribution(study, rows, fig_spec, path: Path) -> None:
     fig.suptitle(f"{study.name}: {fig_spec.name}  ({len(done)} of {len(rows)} points completed)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 _DRAW = {"line": _line, "map": _map, "histogram": _distribution, "ecdf": _distribution}
@@ -322,7 +317,6 @@ def write_figures(study, rows: list[dict], folder: Path) -> tuple[list[str], dic
         try:
             _DRAW[f.kind](study, rows, f, path)
         except Exception as exc:  # a figure is a view of the table: its failure must not lose the study
-            plt.close("all")
             errors[f.name] = f"{type(exc).__name__}: {exc}"
             continue
         out.append(path.name)

@@ -170,7 +170,8 @@ class StudySpec(Spec):
     set: dict[str, Any] = {}
     """Dotted scenario keys set at every point (e.g. ``duration: 10`` for a quick study)."""
     grid: dict[str, Annotated[list[Any], Field(min_length=1)]] = {}
-    """Dotted scenario key to the list of its values: the study runs their Cartesian product."""
+    """Dotted scenario key to the list of its values: the study runs their Cartesian product (the first key
+    outermost)."""
     zip: list[Annotated[dict[str, Annotated[list[Any], Field(min_length=1)]], Field(min_length=1)]] = []
     """Blocks of keys whose lists (of one length within a block) are stepped together: each block is one
     axis of the product."""
@@ -182,7 +183,9 @@ class StudySpec(Spec):
         | None
     ) = None
     """Monte Carlo over the scenario's ``seed``: a count n (seeds 0 to n - 1) or a list of seeds; the
-    innermost axis."""
+    innermost axis. The seed draws a scenario's ``perturbations`` (sensor noise, wheel frictions, terrain);
+    without them every seed gives the same run (``random`` is the Monte Carlo over initial conditions and
+    parameters)."""
     timeout_s: Annotated[float, Field(gt=0.0, le=1e6)] | None = None
     """Wall-clock limit of one point, s: a point past it is stopped (SIGTERM, then SIGKILL after 10 s) and
     becomes a row with ``completed: false, stop_reason: timeout``."""

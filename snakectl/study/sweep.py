@@ -68,7 +68,10 @@ def check_folder(out: Path, study: Study, resume: bool) -> None:
         return
     if not out.is_dir():
         raise ScenarioError(
-            str(out), None, "the output path exists and is not a folder.", "give --out a folder path."
+            str(out),
+            None,
+            "the output path exists and is not a folder.",
+            "give --out (out= in Python) a folder path.",
         )
     entries = sorted(os.listdir(out))
     if not entries:
@@ -83,7 +86,7 @@ def check_folder(out: Path, study: Study, resume: bool) -> None:
             None,
             "the folder is not empty and holds no study.json of a snakectl study "
             f"({', '.join(entries[:3])}...).",
-            "give --out a new or empty folder.",
+            "give --out (out=) a new or empty folder.",
         )
     if resume and info["study"] != study.name:
         raise ScenarioError(
@@ -98,8 +101,8 @@ def check_folder(out: Path, study: Study, resume: bool) -> None:
             None,
             f"the folder holds the results of the study {info['study']!r} "
             f"({len(info.get('points', []))} points).",
-            "give --resume to continue it (points already done with the same scenario are kept), or "
-            "another --out.",
+            "give --resume (resume=True in Python) to continue it (points already done with the same "
+            "scenario are kept), or another --out (out=).",
         )
 
 
@@ -205,7 +208,7 @@ def sweep(study: Study, out, executor, resume: bool = False, on_row=None) -> Swe
             str(out),
             None,
             f"the study's folder cannot be created ({exc.strerror}).",
-            "give --out a writable folder path.",
+            "give --out (out=) a writable folder path.",
         ) from None
     started = datetime.now(UTC)
     info = {

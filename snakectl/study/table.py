@@ -24,6 +24,8 @@ import pyarrow.parquet as pq
 #: sweep (``--resume``), and the error of a point that produced no summary.
 ROW_COLUMNS = ("point", "completed", "stop_reason", "stop_message", "wall_s", "folder", "resumed", "error")
 FILES = ("results.jsonl", "results.parquet", "results.csv")
+#: Summary keys a row leaves out.
+NOT_IN_ROWS = ("timeseries_units",)
 #: Up to this many rows, both tables are rewritten after every row.
 EVERY_ROW = 1000
 #: Beyond it, at most one rewrite per this many seconds.
@@ -74,7 +76,8 @@ def make_row(
     row["folder"] = folder
     row["resumed"] = resumed
     row["error"] = error
-    for k, v in flatten(s).items():
+    # the units of the time series describe a file, not a result: they stay in the summary
+    for k, v in flatten({k: v for k, v in s.items() if k not in NOT_IN_ROWS}).items():
         if k not in row:  # a swept key the summary repeats (time_scale, seed) keeps the point's value
             row[k] = v
     return row

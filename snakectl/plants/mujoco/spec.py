@@ -2,7 +2,7 @@
 
 The model's geometry, masses, contact and solver settings, actuators, and the plant's own
 settings (settling, slip log, tip-over limit, command filter). The defaults are each from a
-measurement (README, "MuJoCo contact physics").
+measurement (docs/physics.md).
 """
 
 from __future__ import annotations
@@ -218,7 +218,7 @@ class MujocoPlantSpec(Spec):
                     None,
                     f"the snake does not settle on its wheels in settle_s = {self.settle_s:g} s ({exc})",
                     "keep the masses, friction, wheel radius, contact settings and timestep near their "
-                    "defaults (README, 'MuJoCo contact physics').",
+                    "defaults (docs/physics.md).",
                 )
             if physical is not None:
                 a = plant.index.root_dof
