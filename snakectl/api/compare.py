@@ -84,9 +84,7 @@ class Comparison:
         height : int
             The viewer's height, px.
         """
-        display.show(
-            repr(self), self.figures if figures else [], self.recording if viewer else None, viewer, height
-        )
+        display.show(repr(self), self.figures if figures else [], self.recording if viewer else None, height)
 
     def __repr__(self) -> str:
         return f"<Comparison of {len(self.runs)} runs: {', '.join(r.name for r in self.runs)}; {self.folder}>"

@@ -73,8 +73,9 @@ def stop_viewers() -> None:
 atexit.register(stop_viewers)
 
 
-def show(title: str, figures: list[Path], recording: Path | None, viewer: bool, height: int) -> None:
-    """Display figures and a recording in a notebook, or say where they are elsewhere."""
+def show(title: str, figures: list[Path], recording: Path | None, height: int) -> None:
+    """Display figures and a recording (None: no viewer) in a notebook, or say where they are
+    elsewhere."""
     if not in_notebook():
         lines = [title, *(f"  figure: {f}" for f in figures)]
         if recording is not None:
@@ -86,7 +87,7 @@ def show(title: str, figures: list[Path], recording: Path | None, viewer: bool, 
     display(HTML(f"<b>{html.escape(title)}</b>"))
     for f in figures:
         display(Image(filename=str(f)))
-    if viewer and recording is not None:
+    if recording is not None:
         server = web_viewer(recording)
         display(IFrame(server.url, width="100%", height=height))
 

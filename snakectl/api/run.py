@@ -139,9 +139,7 @@ class Run:
         height : int
             The viewer's height, px.
         """
-        display.show(
-            repr(self), self.figures if figures else [], self.recording if viewer else None, viewer, height
-        )
+        display.show(repr(self), self.figures if figures else [], self.recording if viewer else None, height)
 
     def __repr__(self) -> str:
         m = self.metrics

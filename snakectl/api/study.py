@@ -33,9 +33,6 @@ class Study:
     ----------
     folder : str or Path
         The study's folder (``study.json``, ``results.parquet``, ``figures/``, ``points/``).
-    status : str, optional
-        How the sweep ended (``completed``, ``interrupted``, ``terminated``, ``incomplete``);
-        read from ``study.json`` when omitted.
     signum : int, optional
         The signal that stopped the sweep, if one did.
 
@@ -44,12 +41,11 @@ class Study:
     folder : Path
     info : dict
         ``study.json``: the study file and its base scenario as run, every point's values and
-        settings digest, the executor, versions, start and end times, counts.
-    status : str
+        settings digest, the executor, versions, start and end times, counts, status.
     signum : int or None
     """
 
-    def __init__(self, folder, status: str | None = None, signum: int | None = None):
+    def __init__(self, folder, signum: int | None = None):
         self.folder = Path(folder)
         path = self.folder / "study.json"
         if not path.is_file():
@@ -60,7 +56,6 @@ class Study:
                 "give a folder that snakectl.sweep or `snakectl sweep` wrote (e.g. runs/study-NAME).",
             )
         self.info = json.loads(path.read_text(encoding="utf-8"))
-        self.status = status or self.info.get("status", "unknown")
         self.signum = signum
 
     @classmethod
@@ -81,6 +76,13 @@ class Study:
     def name(self) -> str:
         """The study's name."""
         return self.info["study"]
+
+    @property
+    def status(self) -> str:
+        """How the sweep ended: ``completed`` (every point ran, whatever its result),
+        ``interrupted`` or ``terminated`` (a signal stopped it), ``incomplete`` (points without
+        a row), or ``running`` (a sweep still going, or one that died)."""
+        return self.info.get("status", "unknown")
 
     @cached_property
     def results(self) -> pd.DataFrame:
@@ -146,7 +148,7 @@ class Study:
         height : int
             Unused by a study (it has no recording); kept for the same call as :meth:`Run.show`.
         """
-        display.show(repr(self), self.figures, None, False, height)
+        display.show(repr(self), self.figures, None, height)
 
     def __repr__(self) -> str:
         c = self.info.get("counts") or {}
@@ -226,16 +228,13 @@ def _executor(workers, scheduler, security, out: Path):
         from snakectl.study.pool import LocalPool
 
         return LocalPool(workers, out / "workers")
+    from urllib.parse import urlparse
+
     from snakectl.study.cluster import DaskExecutor, load_security
 
     if _is_client(scheduler):
         return DaskExecutor(scheduler.scheduler.address, scheduler.security)
-    return _dask_executor(str(scheduler), security, DaskExecutor, load_security)
-
-
-def _dask_executor(address: str, security_file, DaskExecutor, load_security):
-    from urllib.parse import urlparse
-
+    address = str(scheduler)
     url = urlparse(address if "://" in address else f"tcp://{address}")
     if url.scheme not in ("tcp", "tls") or not url.hostname or url.port is None:
         raise ScenarioError(
@@ -244,7 +243,7 @@ def _dask_executor(address: str, security_file, DaskExecutor, load_security):
             f"{address!r} is not a Dask scheduler address.",
             "give tcp://HOST:PORT or tls://HOST:PORT.",
         )
-    security = load_security(security_file)
+    tls = load_security(security)
     if url.scheme == "tcp" and url.hostname not in _LOOPBACK:
         print(
             f"snakectl: warning: {address} is reached without TLS: anyone who can reach that scheduler "
@@ -253,7 +252,7 @@ def _dask_executor(address: str, security_file, DaskExecutor, load_security):
             file=sys.stderr,
         )
     try:
-        return DaskExecutor(address, security)
+        return DaskExecutor(address, tls)
     except Exception as exc:  # OSError, TimeoutError, or TLS refused (e.g. tls:// without certificates)
         raise ScenarioError(
             "--scheduler",
@@ -318,7 +317,7 @@ def sweep(
     check_folder(folder, plan, resume)  # before a cluster is contacted or a worker started
     executor = _executor(workers, scheduler, security, folder)
     outcome = run_sweep(plan, folder, executor, resume=resume, on_row=on_row)
-    return Study(outcome.folder, outcome.status, outcome.signum)
+    return Study(outcome.folder, outcome.signum)
 
 
 __all__ = ["Study", "check_executor", "sweep"]
