@@ -2,7 +2,7 @@
 
 Prints, on this machine, measured in the same process and interleaved (machines here are
 noisy), the wall time per control step over the first 10 s of
-``scenarios/paper_section5_mujoco_fast.yaml`` (250 Hz, four physics steps of 1 ms each) of
+``snakectl/scenarios/paper_section5_mujoco_fast.yaml`` (250 Hz, four physics steps of 1 ms each) of
 
 * the native closed loop (``snakectl run``'s compiled loop: controller and physics in one kernel),
 * ``env.step`` of the dm_control environment with the actions given (the TF law's, replayed),
@@ -31,7 +31,7 @@ from snakectl.io.loading import load_scenario
 from snakectl.io.run import simulate_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-FAST = ROOT / "scenarios" / "paper_section5_mujoco_fast.yaml"
+FAST = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_fast.yaml"
 OVERRIDES = {"duration": 2.5}  # paper seconds: 10 s at the first rows' s = 4
 TARGET_RATIO = 2.0
 

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER = ROOT / "scenarios" / "paper_section5.yaml"
+PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
 TARGET_CONTROLLER_US = 5.0
 TARGET_RUN_S = 2.0
 

@@ -26,7 +26,7 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER = ROOT / "scenarios" / "paper_section5.yaml"
+PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
 TARGET_MB = {5_000_000: 600.0}
 
 

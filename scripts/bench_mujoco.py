@@ -9,7 +9,7 @@ noisy): the wall time per physics step of
   wall time: building the model, settling and choosing alpha(0) are set-up, not per step);
 
 their ratio (target <= 1.6), and the real-time factor of the whole time-scaled paper scenario
-(``scenarios/paper_section5_mujoco_slow.yaml``) as it is shipped.
+(``snakectl/scenarios/paper_section5_mujoco_slow.yaml``) as it is shipped.
 
 Usage: ``python scripts/bench_mujoco.py [--check] [--skip-full]``.
 """
@@ -28,7 +28,7 @@ from snakectl.io.loading import load_scenario
 from snakectl.io.run import simulate_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-SLOW = ROOT / "scenarios" / "paper_section5_mujoco_slow.yaml"
+SLOW = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_slow.yaml"
 TARGET_RATIO = 1.6
 
 

@@ -26,8 +26,8 @@ from snakectl.io.run import run_scenario, simulate_scenario
 from snakectl.plants.base import Geometry
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER = ROOT / "scenarios" / "paper_section5.yaml"
-PAPER_MUJOCO = ROOT / "scenarios" / "paper_section5_mujoco.yaml"
+PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
+PAPER_MUJOCO = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco.yaml"
 TARGET = 0.20
 MUJOCO_S = 4.0
 

@@ -33,7 +33,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = f"""
 name: bench
-base: {ROOT / "scenarios" / "paper_section5.yaml"}
+base: {ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"}
 set: {{outputs.figures: false, control_rate_hz: 2000.0}}
 grid:
   controller.tf.eps: [0.5, 0.75, 1.0, 1.25]

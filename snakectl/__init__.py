@@ -33,6 +33,8 @@ _PUBLIC = {
     "load_scenario": "snakectl.api.scenario",
     "run": "snakectl.api.run",
     "Run": "snakectl.api.run",
+    "check": "snakectl.api.check",
+    "Check": "snakectl.api.check",
     "sweep": "snakectl.api.study",
     "Study": "snakectl.api.study",
     "compare": "snakectl.api.compare",

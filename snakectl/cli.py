@@ -160,9 +160,17 @@ def _report(scen, s: dict, out: Path) -> str:
     return "; ".join(parts)
 
 
+def _replicated(args, scen) -> bool:
+    """A check of a scenario with replicates runs them as a study (:func:`snakectl.check`)."""
+    return getattr(args, "command", None) == "check" and scen.spec.replicates > 1
+
+
 def _run_folder(args, scen, n_scenarios: int) -> Path:
+    from snakectl.study.replicates import study_name
+
+    name = study_name(scen) if _replicated(args, scen) else scen.spec.name
     if args.out is None:
-        return Path("runs") / scen.spec.name
+        return Path("runs") / name
     if n_scenarios == 1:
         return Path(args.out)
     return Path(args.out) / scen.spec.name
@@ -185,8 +193,13 @@ def _check_folders(args, scenarios) -> list[Path]:
                 f"would write the folder {out}.",
                 "give each scenario of a batch its own name (or run them one at a time with --out).",
             )
-    for out in folders:
-        stale_files(out)
+    for scen, out in zip(scenarios, folders, strict=True):
+        if _replicated(args, scen):
+            from snakectl.study.replicates import check_folder
+
+            check_folder(out, scen)
+        else:
+            stale_files(out)
     return folders
 
 
@@ -220,14 +233,28 @@ def _run_all(args, check: bool) -> int:
             "give --out a folder path, or leave it out (runs/NAME).",
         )
     overrides = _overrides(args)
+    if getattr(args, "replicates", None) is not None:
+        from snakectl.io.loading import CommandLineValue
+
+        overrides["replicates"] = CommandLineValue(str(args.replicates), f"replicates={args.replicates}")
     # every file and every run folder is checked before anything runs: bad input runs nothing
     scenarios = [load_scenario(p, overrides) for p in args.scenarios]
+    if getattr(args, "workers", None) is not None:
+        from snakectl.api.study import check_executor
+
+        check_executor(args.workers, None, None)
     folders = _check_folders(args, scenarios)
     for scen, out in zip(scenarios, folders, strict=True):  # memory and disk, before any run
         check_budget(scen, out, scen.build_controller().signals.size)
     status = EXIT_OK
     for i, (scen, out) in enumerate(zip(scenarios, folders, strict=True)):
         rest = [s.spec.name for s in scenarios[i + 1 :]]
+        if _replicated(args, scen):
+            code = _check_replicates(args, scen, out, rest)
+            if code >= 128:  # a signal stops the batch
+                return code
+            status = max(status, code)
+            continue
         bar = _Progress(scen.spec.name, args.progress)
         n0 = len(signals.received())
         try:
@@ -276,6 +303,63 @@ def _run_all(args, check: bool) -> int:
             else:
                 print(f"  {scen.spec.name}: all {len(scen.spec.expect)} expectations hold")
     return status
+
+
+def _check_replicates(args, scen, out: Path, rest: list[str]) -> int:
+    """A check over a scenario's replicates: the verdict of each bound, with its spread."""
+    import time
+
+    from snakectl.api.check import check
+
+    bar = _SweepProgress(f"{scen.spec.name} replicates", args.progress)
+    t0 = time.perf_counter()
+    try:
+        result = check(scen, out, workers=args.workers, on_row=bar)
+    except ScenarioError as exc:
+        bar.done()
+        print(exc.message, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    bar.done()
+    n = len(result.seeds)
+    stopped = [(seed, why) for seed, why in zip(result.seeds, result.stop_reasons, strict=True) if why]
+    done = n - len(stopped)
+    why = ", ".join(f"seed {seed}: {reason}" for seed, reason in stopped)
+    print(
+        f"{scen.spec.name}: {n} replicates (seeds {result.seeds[0]} to {result.seeds[-1]}): {done} completed"
+        + (f", {n - done} not ({why})" if done < n else "")
+        + f"; wall {time.perf_counter() - t0:.1f} s -> {result.folder}",
+        flush=True,
+    )
+    failed = {v.where.split(" (")[0] for v in result.violations}
+    for e, st in zip(scen.spec.expect, result.statistics, strict=True):
+        bound = " and ".join(
+            f"{k} {getattr(e, k)!r}" for k in ("min", "max", "equals") if getattr(e, k) is not None
+        )
+        verdict = "breaks" if st.where in failed else "holds"
+        if st.stat == "each":
+            head = f"{'not every' if st.where in failed else 'every'} replicate holds {bound}"
+        else:
+            value = "none" if st.value is None else f"{st.value:.4g}"
+            head = f"{st.stat} {value} {verdict} {bound}"
+        spread = st.spread()
+        print(f"  {st.where}: {head}" + (f" ({spread})" if spread else ""))
+    if result.signum is not None:
+        left = f"; not run: {', '.join(rest)}" if rest else ""
+        print(
+            f"snakectl: {signals.name(result.signum)} received during the replicates of {scen.spec.name}: "
+            f"the batch stops ({out}/check.json holds the bounds over the replicates that finished){left}.",
+            file=sys.stderr,
+        )
+        return signals.exit_status(result.signum)
+    for v in result.violations:
+        print(f"  VIOLATED {scen.spec.name}: {v.where} {v.message}")
+    if result.status != "completed":
+        print(f"  {scen.spec.name}: the replicates did not all run ({result.status}).")
+        return EXIT_RUN_STOPPED
+    if result.violations:
+        return EXIT_RUN_STOPPED
+    print(f"  {scen.spec.name}: all {len(scen.spec.expect)} expectations hold over {n} replicates")
+    return EXIT_OK
 
 
 def _cmd_run(args) -> int:
@@ -328,6 +412,26 @@ def _cmd_episode(args) -> int:
     if got:
         return signals.exit_status(got[0])
     return EXIT_OK if s["completed"] else EXIT_RUN_STOPPED
+
+
+def _cmd_list(args) -> int:
+    """The shipped scenarios and studies, with what each is for."""
+    from snakectl.io import shipped
+
+    kinds = [{"scenarios": "scenario", "studies": "study"}[args.kind]] if args.kind else ["scenario", "study"]
+    for i, kind in enumerate(kinds):
+        entries = shipped.catalog(kind)
+        verb = "snakectl run NAME" if kind == "scenario" else "snakectl sweep NAME"
+        print(
+            ("\n" if i else "")
+            + f"shipped {shipped.KINDS[kind]} ({verb}; a path to a file of your own works too):"
+        )
+        width = max(len(e.name) for e in entries)
+        for e in entries:
+            plant = f"{e.plant:<10}" if e.plant else ""
+            print(f"  {e.name:<{width}}  {plant}{e.path if args.paths else e.description}")
+        print(f"  (the files: {shipped.folder(kind)})")
+    return EXIT_OK
 
 
 def _cmd_validate(args) -> int:
@@ -403,7 +507,7 @@ def _cmd_fastest(args) -> int:
             str(scen.path),
             "plant",
             f"snakectl fastest measures slip, and the {scen.spec.plant.type} plant keeps no slip log.",
-            "use a MuJoCo scenario, e.g. scenarios/paper_section5_mujoco_slow.yaml.",
+            "use a MuJoCo scenario, e.g. paper_section5_mujoco_slow.",
         )
     try:
         ladder = sorted({float(x) for x in args.ladder.split(",")})
@@ -906,7 +1010,7 @@ def build_parser() -> argparse.ArgumentParser:
         ("check", _cmd_check, "run scenarios and hold each to its expect: bounds (exit 1 on a violation)"),
     ):
         r = sub.add_parser(name, help=help_)
-        r.add_argument("scenarios", nargs="+", help="scenario YAML files")
+        r.add_argument("scenarios", nargs="+", help="scenario YAML files or shipped scenarios' names")
         r.add_argument(
             "--out", help="run folder (one scenario) or parent folder (several); default runs/NAME"
         )
@@ -921,15 +1025,29 @@ def build_parser() -> argparse.ArgumentParser:
             choices=("bar", "lines", "none"),
             help="progress on stderr (default: bar on a terminal, none otherwise)",
         )
+        if name == "check":
+            r.add_argument(
+                "--replicates",
+                type=int,
+                metavar="N",
+                help="hold the bounds over N seeds (seed, seed + 1, ...): the scenario's replicates key",
+            )
+            r.add_argument(
+                "--workers", type=int, help="worker processes for the replicates (default: the cores)"
+            )
         _add_common(r)
         r.set_defaults(func=func)
+    ls = sub.add_parser("list", help="list the shipped scenarios and studies (run them by name)")
+    ls.add_argument("kind", nargs="?", choices=("scenarios", "studies"), help="list only these")
+    ls.add_argument("--paths", action="store_true", help="the path of each file instead of its description")
+    ls.set_defaults(func=_cmd_list)
     v = sub.add_parser("validate", help="check scenario files against the schema; run nothing")
-    v.add_argument("scenarios", nargs="+", help="scenario YAML files")
+    v.add_argument("scenarios", nargs="+", help="scenario YAML files or shipped scenarios' names")
     v.add_argument("--plant", help=argparse.SUPPRESS)
     _add_common(v)
     v.set_defaults(func=_cmd_validate)
     c = sub.add_parser("tf-check", help="transversality certificate over the eta_r a scenario visits")
-    c.add_argument("scenarios", nargs="+", help="scenario YAML files")
+    c.add_argument("scenarios", nargs="+", help="scenario YAML files or shipped scenarios' names")
     c.add_argument("--n-theta", type=int, default=32, help="theta3 samples (default 32)")
     c.add_argument("--n-rot", type=int, default=1024, help="SO(3) samples (default 1024)")
     c.add_argument("--step", type=float, default=0.25, help="time step for sampling eta_r, s")
@@ -939,9 +1057,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=_cmd_tf_check)
     w = sub.add_parser(
         "sweep",
-        help="run a study: a scenario over a grid, zipped lists, random draws and seeds (studies/README.md)",
+        help="run a study: a scenario over a grid, zipped lists, random draws and seeds "
+        "(snakectl/studies/README.md)",
     )
-    w.add_argument("study", help="study YAML file")
+    w.add_argument("study", help="study YAML file or a shipped study's name")
     w.add_argument("--out", help="the study's folder (default runs/study-NAME)")
     w.add_argument("--workers", type=int, help="worker processes of the local pool (default: the cores)")
     w.add_argument(
@@ -968,7 +1087,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     w.set_defaults(func=_cmd_sweep)
     vw = sub.add_parser("view", help="run a MuJoCo scenario live in MuJoCo's viewer (needs a display)")
-    vw.add_argument("scenario", help="scenario YAML file")
+    vw.add_argument("scenario", help="scenario YAML file or a shipped scenario's name")
     vw.add_argument(
         "--speed", type=float, default=1.0, help="simulated seconds per wall second (default 1: real time)"
     )
@@ -978,7 +1097,7 @@ def build_parser() -> argparse.ArgumentParser:
     f = sub.add_parser(
         "fastest", help="search the per-row time scale under which a MuJoCo scenario stays physically real"
     )
-    f.add_argument("scenario", help="scenario YAML file")
+    f.add_argument("scenario", help="scenario YAML file or a shipped scenario's name")
     f.add_argument(
         "--slip", type=float, default=0.5, help="worst wheel's lateral slip RMS bound, %% (default 0.5)"
     )
@@ -1006,7 +1125,7 @@ def build_parser() -> argparse.ArgumentParser:
         "episode",
         help="run a MuJoCo scenario as an environment episode under a policy and write its run folder",
     )
-    ep.add_argument("scenario", help="scenario YAML file (a MuJoCo plant)")
+    ep.add_argument("scenario", help="scenario YAML file or a shipped scenario's name (a MuJoCo plant)")
     ep.add_argument(
         "--policy",
         choices=("tf", "random"),
@@ -1039,6 +1158,11 @@ def main(argv=None) -> int:
         sys.unraisablehook = _quiet_unraisable(sys.unraisablehook)
     try:
         return _main(argv)
+    except BrokenPipeError:  # the reader of stdout went away (`snakectl list | head`): no traceback
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_RUN_STOPPED
     finally:
         signals.restore(previous)
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
+SCENARIOS = sorted((ROOT / "snakectl" / "scenarios").glob("*.yaml"))
 #: The rerun command-line tool of this environment.
 RERUN = str(Path(sys.executable).with_name("rerun"))
 #: The environment for the rerun binary: its analytics off (the binary reads CI, not

@@ -15,7 +15,7 @@ import yaml
 from hostile_cli import cli, shown
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER = ROOT / "scenarios" / "paper_section5.yaml"
+PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
 EXIT_BAD_INPUT = 2
 
 

@@ -19,8 +19,8 @@ import yaml
 
 from conftest import RERUN, RERUN_ENV, ROOT
 
-PAPER = ROOT / "scenarios" / "paper_section5.yaml"
-PAPER_MUJOCO = ROOT / "scenarios" / "paper_section5_mujoco.yaml"
+PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
+PAPER_MUJOCO = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco.yaml"
 #: What the CLI writes into a run folder (``snakectl.io.run.RUN_FILES``), spelled out here so
 #: that a change there is a change the tests notice.
 RUN_FILES = {"summary.json", "timeseries.npz", "recording.rrd", "fig2_z_norm.png", "fig3_paths.png"}

@@ -18,13 +18,8 @@ from snakectl.io.errors import ScenarioError
 
 from conftest import ROOT
 
-PAPER = ROOT / "scenarios" / "paper_section5.yaml"
-MUJOCO_FAST = ROOT / "scenarios" / "paper_section5_mujoco_fast.yaml"
-
-
-def _cwd_with_scenarios(tmp_path):
-    (tmp_path / "scenarios").symlink_to(ROOT / "scenarios")
-    return tmp_path
+PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
+MUJOCO_FAST = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_fast.yaml"
 
 
 def _npz(folder):
@@ -52,16 +47,16 @@ def assert_frame_holds_npz(frame: pd.DataFrame, ts: dict) -> None:
 
 
 def test_the_acceptance_one_liner_prints_the_cli_figure(tmp_path):
-    cwd = _cwd_with_scenarios(tmp_path)
+    cwd = tmp_path  # a folder of the user's: the shipped scenario is named
     one = (
-        "import snakectl; r = snakectl.run(snakectl.load_scenario('scenarios/paper_section5.yaml')); "
+        "import snakectl; r = snakectl.run(snakectl.load_scenario('paper_section5')); "
         "print(r.metrics['z_norm_max'])"
     )
     api = subprocess.run([sys.executable, "-c", one], cwd=cwd, capture_output=True, text=True, timeout=600)
     assert api.returncode == 0, api.stderr
     figure = float(api.stdout.strip().splitlines()[-1])
     cli = subprocess.run(
-        [sys.executable, "-m", "snakectl.cli", "run", "scenarios/paper_section5.yaml", "--out", "cli"],
+        [sys.executable, "-m", "snakectl.cli", "run", "paper_section5", "--out", "cli"],
         cwd=cwd,
         capture_output=True,
         text=True,

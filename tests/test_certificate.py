@@ -95,7 +95,7 @@ def test_tf_check_command_reports_each_eta_r(tmp_path):
             "-m",
             "snakectl.cli",
             "tf-check",
-            str(ROOT / "scenarios" / "paper_section5.yaml"),
+            str(ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"),
             "--n-theta",
             "8",
             "--n-rot",

@@ -30,7 +30,7 @@ import hostile
 pytestmark = pytest.mark.slow
 
 REPO = Path(__file__).resolve().parents[1]
-PAPER = REPO / "scenarios" / "paper_section5.yaml"
+PAPER = REPO / "snakectl" / "scenarios" / "paper_section5.yaml"
 EXIT_BAD_INPUT = 2
 
 

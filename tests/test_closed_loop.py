@@ -15,7 +15,7 @@ from snakectl.plants import KinematicPlant
 from snakectl.reference.table import Reference, Segment
 from snakectl.sim import simulate
 
-PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_section5.yaml"
+PAPER = Path(__file__).resolve().parents[1] / "snakectl" / "scenarios" / "paper_section5.yaml"
 #: A forward motion with a slowly ramped turn: eta_r varies all the time.
 TURNING = [Segment(0.0, 12.0, (0.4, 0.0, 0.05), (0.0, 0.0, 0.01))]
 G0 = np.array([0.3, -0.2, 0.15])

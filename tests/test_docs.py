@@ -128,9 +128,7 @@ def test_the_quickstart_notebook_executes(tmp_path):
     import nbformat
     from nbclient import NotebookClient
 
-    # the notebook runs from the repository's root: its paths are relative to it
-    for folder in ("scenarios", "studies"):
-        (tmp_path / folder).symlink_to(ROOT / folder)
+    # the notebook runs in a folder of the user's: it names the shipped scenarios
     nb = nbformat.read(NOTEBOOK, as_version=4)
     assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code"), "commit it without outputs"
     NotebookClient(
@@ -186,10 +184,11 @@ def test_every_snakectl_name_the_pages_cite_exists():
 
 
 def test_every_repository_file_the_pages_cite_exists():
-    """`scenarios/x.yaml`, `tests/test_y.py`, ... named in the pages and READMEs are there."""
+    """`snakectl/scenarios/x.yaml`, `tests/test_y.py`, ... named in the pages and READMEs are there."""
     pages = [*sorted((ROOT / "docs").glob("*.md")), ROOT / "README.md"]
-    pages += [ROOT / "scenarios" / "README.md", ROOT / "studies" / "README.md"]
-    pattern = r"`((?:scenarios|studies|tests|snakectl|scripts|models|docs)/[\w./-]+?)(?::\d+)?`"
+    pages += [ROOT / "snakectl" / "scenarios" / "README.md", ROOT / "snakectl" / "studies" / "README.md"]
+    pages += [ROOT / "snakectl" / "plants" / "mujoco" / "models" / "README.md"]
+    pattern = r"`((?:tests|snakectl|scripts|docs)/[\w./-]+?)(?::\d+)?`"
     cited = {m.group(1): p.name for p in pages for m in re.finditer(pattern, p.read_text())}
     cited.pop("snakectl/Tracking-v0", None)  # the Gymnasium id, not a file
     assert len(cited) > 20

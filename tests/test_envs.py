@@ -24,7 +24,7 @@ from snakectl.io.run import run_scenario, simulate_scenario
 from snakectl.lie import se2
 
 ROOT = Path(__file__).resolve().parents[1]
-FAST = ROOT / "scenarios" / "paper_section5_mujoco_fast.yaml"
+FAST = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_fast.yaml"
 
 
 class TrackingEnvironmentTest(test_utils.EnvironmentTestMixin, absltest.TestCase):
@@ -92,7 +92,7 @@ def test_a_recorded_episode_has_the_native_runs_metrics(tmp_path):
 def test_an_episode_with_a_push_is_the_native_run_with_it(tmp_path):
     """MuJoCo-side perturbations act in an episode as in the native loop: a push on the same
     physics steps, the same impulse, the same run."""
-    scenario = ROOT / "scenarios" / "robust_push.yaml"
+    scenario = ROOT / "snakectl" / "scenarios" / "robust_push.yaml"
     overrides = {"duration": 0.5, "perturbations.pushes[0].t_s": 2.0, "perturbations.pushes[1].t_s": 6.0}
     env = envs.load(scenario, **overrides)
     episode = envs.record_episode(env, envs.tf_policy(env), tmp_path / "episode").summary
@@ -381,7 +381,7 @@ def test_named_accessors_agree_with_the_measurement():
 )
 def test_load_refuses_what_it_cannot_run(scenario, overrides, key):
     with pytest.raises(ScenarioError) as info:
-        envs.load(ROOT / "scenarios" / scenario, **overrides)
+        envs.load(ROOT / "snakectl" / "scenarios" / scenario, **overrides)
     assert info.value.key == key
     assert scenario in str(info.value)
 
@@ -398,7 +398,7 @@ def test_the_episode_command(tmp_path):
     assert_exit(r, 1)
     summary = json.loads((tmp_path / "random" / "summary.json").read_text())
     assert not summary["completed"] and summary["episode"]["policy"] == "random"
-    r = cli(tmp_path, "episode", str(ROOT / "scenarios" / "paper_section5.yaml"), "--out", "bad")
+    r = cli(tmp_path, "episode", str(ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"), "--out", "bad")
     assert_bad_input(r, "paper_section5.yaml", "plant.type")
     assert not (tmp_path / "bad").exists()
     r = cli(tmp_path, "episode", str(FAST), "--scale", "0.5", "--out", "scale")

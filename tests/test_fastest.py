@@ -121,7 +121,7 @@ def test_each_row_s_trial_runs_through_the_blend_into_the_next_row(monkeypatch):
         return _Outcome()
 
     monkeypatch.setattr(run_module, "run_scenario", fake_run)
-    paper = Path(__file__).resolve().parents[1] / "scenarios" / "paper_section5_mujoco_slow.yaml"
+    paper = Path(__file__).resolve().parents[1] / "snakectl" / "scenarios" / "paper_section5_mujoco_slow.yaml"
     sched = search_fastest(paper, {"reference.blend_s": 1.0}, ladder=(1.0,))
     assert sched.feasible and sched.factors == [1.0] * 9
     assert ends == [5.5, 13.5, 21.5, 28.5, 37.5, 45.5, 51.5, 55.5, 60.0]
@@ -144,7 +144,7 @@ def test_ctrl_c_during_the_search_writes_nothing_and_says_so(tmp_path: Path):
 def test_fastest_refuses_heads_too_short_for_the_ramps_before_any_run(tmp_path: Path):
     """A head of 1 s cannot hold a 1 s blend and two 1 s ramps of the clock: refused before the
     search starts, not after the runs that reach that row."""
-    slow = Path(__file__).resolve().parents[1] / "scenarios" / "paper_section5_mujoco_slow.yaml"
+    slow = Path(__file__).resolve().parents[1] / "snakectl" / "scenarios" / "paper_section5_mujoco_slow.yaml"
     sets = ["--set", "reference.blend_s=1", "--set", "time_scale_ramp_s=1"]
     r = cli(tmp_path, "fastest", str(slow), "--head", "1", *sets, "--progress", "none")
     assert_exit(r, 2)

@@ -14,7 +14,7 @@ from snakectl.reference.clock import PiecewiseClock
 from snakectl.sim.governor import Governor, GovernorSpec
 
 ROOT = Path(__file__).resolve().parents[1]
-SLOW = ROOT / "scenarios" / "paper_section5_mujoco_slow.yaml"
+SLOW = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_slow.yaml"
 ROWS = [(0.0, 5.0), (5.0, 13.0), (13.0, 60.0)]
 
 
@@ -163,7 +163,7 @@ def test_a_governor_it_cannot_run_is_refused(overrides, says):
 def test_a_governor_needs_a_controller_that_can_change_its_time_scale():
     """The open-loop undulation has no gains to follow the clock with: refused at loading, not
     at the run's first step."""
-    undulation = ROOT / "scenarios" / "undulation_open_loop.yaml"
+    undulation = ROOT / "snakectl" / "scenarios" / "undulation_open_loop.yaml"
     ov = {"governor.enabled": True, "time_scale": 8.0, "plant": {"type": "mujoco"}, "control_mode": "zoh"}
     with pytest.raises(ScenarioError, match=r"key 'governor'.*rescale_time"):
         load_scenario(undulation, ov)

@@ -12,7 +12,7 @@ from snakectl.io.run import simulate_scenario
 
 from conftest import ROOT
 
-PAPER = ROOT / "scenarios" / "paper_section5.yaml"
+PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
 
 
 @pytest.fixture(scope="module")

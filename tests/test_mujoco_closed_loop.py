@@ -18,7 +18,7 @@ from snakectl.sim.zoh import run_zoh
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
-SLOW = ROOT / "scenarios" / "paper_section5_mujoco_slow.yaml"
+SLOW = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_slow.yaml"
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +92,7 @@ def test_per_window_position_error_is_within_25_percent_of_the_kinematic_plant(r
         assert rel <= 0.25, (wm["t0"] / s, wm["position_error_max_m"], ref_max)
 
 
-FAST = ROOT / "scenarios" / "paper_section5_mujoco_fast.yaml"
+FAST = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_fast.yaml"
 
 
 def test_the_fast_schedule_tracks_as_the_kinematic_plant_window_by_window():

@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_compiled_loop_equals_the_python_loop():
     scen = load_scenario(
-        ROOT / "scenarios" / "paper_section5_mujoco_slow.yaml",
+        ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_slow.yaml",
         {"duration": 0.4, "control_rate_hz": 500.0, "plant.slip_rate_hz": 250.0},
     )
     runs, plants = [], []
@@ -41,7 +41,7 @@ def test_compiled_loop_equals_the_python_loop_across_a_change_of_time_scale(ramp
         {"t0": 0.2, "t1": 0.5, "v": [0.05, 0.0, 0.05]},
     ]
     scen = load_scenario(
-        ROOT / "scenarios" / "paper_section5_mujoco_slow.yaml",
+        ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_slow.yaml",
         {
             "duration": 0.4,
             "time_scale": [1.0, 2.0],

@@ -44,8 +44,8 @@ from snakectl.plants.mujoco.spec import MAX_SETTLED_SPEED
 from snakectl.sim import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
-STRAIGHT = ROOT / "scenarios" / "straight_line.yaml"
-PAPER_SLOW = ROOT / "scenarios" / "paper_section5_mujoco_slow.yaml"
+STRAIGHT = ROOT / "snakectl" / "scenarios" / "straight_line.yaml"
+PAPER_SLOW = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_slow.yaml"
 GAMMA = math.pi / 3
 PHI0 = nominal_stance(GAMMA)
 DT = 0.004  # s, the shipped MuJoCo scenarios' control period (4 physics steps)

@@ -108,7 +108,7 @@ def test_wheel_loads_at_rest_add_up_to_the_weight(plant):
 
 def test_slow_open_loop_undulation_rolls_without_slip():
     """0.4 rad at 0.1 Hz around the nominal stance, mu = 1, 60 s."""
-    scen = load_scenario(ROOT / "scenarios" / "undulation_open_loop.yaml")
+    scen = load_scenario(ROOT / "snakectl" / "scenarios" / "undulation_open_loop.yaml")
     assert scen.spec.plant.friction == 1.0 and scen.spec.duration == 60.0
     run, _, pl, _ = simulate_scenario(scen)
     assert run.completed, run.stop_message
@@ -134,7 +134,7 @@ def test_paper_scenario_at_its_own_speed_stops_with_a_physical_diagnosis(tmp_pat
             "-m",
             "snakectl.cli",
             "run",
-            str(ROOT / "scenarios" / "paper_section5_mujoco.yaml"),
+            str(ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco.yaml"),
             "--out",
             str(tmp_path / "r"),
             "--set",

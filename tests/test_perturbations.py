@@ -39,8 +39,8 @@ from snakectl.sim.channel import Channel, PerturbationSpec
 from conftest import random_shapes
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER = ROOT / "scenarios" / "paper_section5.yaml"
-UNDULATION = ROOT / "scenarios" / "undulation_open_loop.yaml"
+PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
+UNDULATION = ROOT / "snakectl" / "scenarios" / "undulation_open_loop.yaml"
 EXIT_BAD_INPUT = 2
 #: The short snake of the link-length tests, m.
 L_SHORT = 0.7

@@ -27,8 +27,8 @@ from conftest import RERUN, RERUN_ENV, ROOT
 
 pytestmark = pytest.mark.slow
 
-MUJOCO = ROOT / "scenarios" / "paper_section5_mujoco.yaml"
-KINEMATIC = ROOT / "scenarios" / "paper_section5.yaml"
+MUJOCO = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco.yaml"
+KINEMATIC = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
 
 
 def _columns(rrd: Path, entity: str) -> dict:

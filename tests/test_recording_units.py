@@ -14,7 +14,7 @@ from snakectl.io.viewer import _fronts
 
 from conftest import ROOT
 
-MUJOCO = ROOT / "scenarios" / "paper_section5_mujoco.yaml"
+MUJOCO = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco.yaml"
 
 
 @pytest.mark.parametrize(

@@ -116,7 +116,7 @@ def _logged(rrd: Path, entity: str):
 
 def test_recording_reads_back_the_logged_z_norm(tmp_path):
     scen = load_scenario(
-        ROOT / "scenarios" / "paper_section5.yaml", {"duration": 10.0, "outputs.figures": False}
+        ROOT / "snakectl" / "scenarios" / "paper_section5.yaml", {"duration": 10.0, "outputs.figures": False}
     )
     run_scenario(scen, tmp_path / "run")
     ts = np.load(tmp_path / "run" / "timeseries.npz")
@@ -129,7 +129,7 @@ def test_recording_reads_back_the_logged_z_norm(tmp_path):
 def test_sigint_midway_keeps_a_valid_recording_and_says_so(tmp_path):
     """Ctrl-C once the run reports progress: the folder says where it stopped, with a valid
     recording. The test waits for the run's own progress line, not for a guessed time."""
-    path = ROOT / "scenarios" / "paper_section5.yaml"
+    path = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "snakectl.cli", "run", str(path), "--out", str(out), "--progress", "lines"]
     cmd += ["--set", "time_scale=20", "--set", "outputs.figures=false"]

@@ -19,7 +19,7 @@ from snakectl.io.run import run_scenario, simulate_scenario
 from conftest import RERUN, RERUN_ENV
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER = ROOT / "scenarios" / "paper_section5.yaml"
+PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
 
 
 def short_paper(tmp_path, duration=8.0, **extra):
@@ -126,7 +126,7 @@ def test_a_run_whose_controller_diverges_ends_with_a_summary(tmp_path):
     NaN where H is not finite (it once raised LinAlgError while writing the time series)."""
     root = Path(__file__).resolve().parents[1]
     scen = load_scenario(
-        root / "scenarios" / "paper_section5.yaml",
+        root / "snakectl" / "scenarios" / "paper_section5.yaml",
         {"controller.tf.eps": 0.25, "controller.k_g": 2.0, "outputs.figures": False},
     )
     s = run_scenario(scen, tmp_path / "run", artifacts="none").summary
@@ -158,12 +158,12 @@ def test_a_run_whose_controller_diverges_ends_with_a_summary(tmp_path):
 
 def test_artifacts_failed_records_only_a_run_that_did_not_complete(tmp_path):
     root = Path(__file__).resolve().parents[1]
-    ok = load_scenario(root / "scenarios" / "paper_section5.yaml", {"duration": 2.0})
+    ok = load_scenario(root / "snakectl" / "scenarios" / "paper_section5.yaml", {"duration": 2.0})
     s = run_scenario(ok, tmp_path / "ok", artifacts="failed").summary
     assert s["completed"] and s["files"] == ["timeseries.npz"]
     assert sorted(p.name for p in (tmp_path / "ok").iterdir()) == ["summary.json", "timeseries.npz"]
     bad = load_scenario(
-        root / "scenarios" / "paper_section5.yaml",
+        root / "snakectl" / "scenarios" / "paper_section5.yaml",
         {
             "duration": 2.0,
             "control_rate_hz": 10.0,

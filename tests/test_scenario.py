@@ -47,14 +47,14 @@ def test_shipped_scenarios_load(path):
 
 
 def test_the_key_table_is_generated_from_the_schema_and_current():
-    readme = (ROOT / "scenarios" / "README.md").read_text()
+    readme = (ROOT / "snakectl" / "scenarios" / "README.md").read_text()
     assert schema_doc.render(readme) == readme, (
         "scenarios/README.md's key table is stale: run python -m snakectl.io.schema_doc --write"
     )
 
 
 def test_every_key_is_documented():
-    doc = (ROOT / "scenarios" / "README.md").read_text()
+    doc = (ROOT / "snakectl" / "scenarios" / "README.md").read_text()
     documented = set(re.findall(r"^\| `([^`]+)` \|", doc, flags=re.M))
     keys = set(leaf_keys(scenario_model()))
     assert len(keys) > 60

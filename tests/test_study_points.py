@@ -14,7 +14,7 @@ from snakectl.study.table import arrow_table, flatten, make_row
 
 from conftest import ROOT
 
-PAPER = ROOT / "scenarios" / "paper_section5.yaml"
+PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
 
 
 def study(tmp_path, text: str, name: str = "s.yaml"):
@@ -261,7 +261,7 @@ def test_resume_refuses_another_study_s_folder(tmp_path):
 def test_the_study_key_table_is_generated_from_the_schema_and_current():
     from snakectl.study import schema_doc
 
-    readme = (ROOT / "studies" / "README.md").read_text()
+    readme = (ROOT / "snakectl" / "studies" / "README.md").read_text()
     assert schema_doc.render(readme) == readme, (
         "studies/README.md's key table is stale: run python -m snakectl.study.schema_doc --write"
     )

@@ -25,7 +25,7 @@ from conftest import RERUN_ENV, ROOT
 
 pytestmark = pytest.mark.slow
 
-PAPER = ROOT / "scenarios" / "paper_section5.yaml"
+PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
 #: Columns that measure the machine (wall time, start time, ids), not the point.
 MACHINE = ("wall_s", "timing.", "started_utc", "recording_id", "command", "scenario_file")
 

@@ -8,7 +8,7 @@ import pytest
 from snakectl.io.loading import load_scenario
 from snakectl.io.run import simulate_scenario
 
-PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_section5.yaml"
+PAPER = Path(__file__).resolve().parents[1] / "snakectl" / "scenarios" / "paper_section5.yaml"
 
 
 def test_scaled_scenario_has_scaled_reference_and_gains():

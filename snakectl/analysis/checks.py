@@ -157,6 +157,9 @@ def expect_problem(
         )
     if e.window is not None and e.breakpoint is not None:
         return "", "the bound names both a window and a breakpoint.", "keep one of 'window' and 'breakpoint'."
+    found = _stat_problem(e)
+    if found is not None:
+        return found
     if e.window is not None:
         names = (
             WINDOW_METRICS + (Z_WINDOW_METRICS if has_z else ()) + (WINDOW_SLIP_METRICS if has_slip else ())
@@ -238,6 +241,44 @@ def expect_problem(
     return None
 
 
+#: The statistics a bound may take over a scenario's replicates (``ExpectSpec.stat``).
+STATS = ("each", "median", "mean", "min", "max", "fraction")
+#: The metrics a ``fraction`` bound counts: those whose value is true or false.
+BOOLEAN_METRICS = ("completed",)
+
+
+def _stat_problem(e) -> tuple[str, str, str] | None:
+    stat = getattr(e, "stat", "each")
+    if stat == "fraction":
+        if e.metric not in BOOLEAN_METRICS or e.window is not None or e.breakpoint is not None:
+            return (
+                "stat",
+                f"a fraction counts the replicates whose metric is true, and '{e.metric}' is not one of "
+                f"{', '.join(BOOLEAN_METRICS)}.",
+                "bound the fraction of completed, or use median, mean, min, max or each.",
+            )
+        if e.equals is not None:
+            return (
+                "equals",
+                "a fraction is bounded by min and max, not equals.",
+                "give min and/or max in [0, 1].",
+            )
+        for k in ("min", "max"):
+            v = getattr(e, k)
+            if v is not None and not 0.0 <= v <= 1.0:
+                return k, f"a fraction lies in [0, 1], and {k} = {v}.", "give a share between 0 and 1."
+    elif stat != "each":
+        if e.equals is not None:
+            return (
+                "equals",
+                f"the {stat} of the replicates is bounded by min and max, not equals.",
+                "give min and/or max, or use stat: each to hold every replicate to the value.",
+            )
+        if e.metric in BOOLEAN_METRICS:
+            return "stat", f"'{e.metric}' is true or false: it has no {stat}.", "use stat: fraction."
+    return None
+
+
 def _lookup(summary: dict, path: str):
     node = summary if path.split(".")[0] in summary else summary.get("metrics", {})
     for part in path.split("."):
@@ -247,8 +288,51 @@ def _lookup(summary: dict, path: str):
     return node
 
 
+def where_of(e) -> str:
+    """How a report names a bound's metric: ``z_norm_max``, ``jump at breakpoint 5``, ..."""
+    if e.window is not None:
+        return f"{e.metric} in window {e.window}"
+    if e.breakpoint is not None:
+        return f"{e.metric} at breakpoint {e.breakpoint}"
+    return e.metric
+
+
+def metric_value(summary: dict, e):
+    """The value a bound names in a run's summary.
+
+    Raises
+    ------
+    KeyError
+        The summary does not hold it (the run may have stopped early).
+    """
+    try:
+        if e.window is not None:
+            node = summary["metrics"]["windows"][e.window]
+            for part in e.metric.split("."):
+                node = node[part]
+            return node
+        if e.breakpoint is not None:
+            return summary["metrics"]["breakpoints"][e.breakpoint][e.metric]
+        return _lookup(summary, e.metric)
+    except (KeyError, IndexError, TypeError):  # TypeError: a window without slip samples (None)
+        raise KeyError(where_of(e)) from None
+
+
+def _against(where: str, value, e, what: str = "is") -> list[Violation]:
+    out = []
+    if e.equals is not None and value != e.equals:
+        out.append(Violation(where, f"{what} {value!r}, expected {e.equals!r}."))
+    if e.min is not None and (value is None or not value >= e.min):
+        out.append(Violation(where, f"{what} {value!r}, below the bound min = {e.min}."))
+    if e.max is not None and (value is None or not value <= e.max):
+        out.append(Violation(where, f"{what} {value!r}, above the bound max = {e.max}."))
+    return out
+
+
 def check_expectations(summary: dict, expect) -> list[Violation]:
-    """Evaluate every bound; return the violations (empty when the run meets them all).
+    """Evaluate every bound on one run; return the violations (empty when the run meets them all).
+
+    A bound's ``stat`` is read as over one replicate: the run's own value.
 
     Parameters
     ----------
@@ -259,46 +343,146 @@ def check_expectations(summary: dict, expect) -> list[Violation]:
     """
     out = []
     for e in expect:
-        where = e.metric
+        where = where_of(e)
         try:
-            if e.window is not None:
-                where = f"{e.metric} in window {e.window}"
-                node = summary["metrics"]["windows"][e.window]
-                for part in e.metric.split("."):
-                    node = node[part]
-                value = node
-            elif e.breakpoint is not None:
-                where = f"{e.metric} at breakpoint {e.breakpoint}"
-                value = summary["metrics"]["breakpoints"][e.breakpoint][e.metric]
-            else:
-                value = _lookup(summary, e.metric)
-        except (KeyError, IndexError, TypeError):  # TypeError: a window without slip samples (None)
+            value = metric_value(summary, e)
+        except KeyError:
             out.append(
                 Violation(where, "this metric is not in the summary (the run may have stopped early).")
             )
             continue
-        if e.equals is not None and value != e.equals:
-            out.append(Violation(where, f"is {value!r}, expected {e.equals!r}."))
-        if e.min is not None and (value is None or not value >= e.min):
-            out.append(Violation(where, f"is {value!r}, below the bound min = {e.min}."))
-        if e.max is not None and (value is None or not value <= e.max):
-            out.append(Violation(where, f"is {value!r}, above the bound max = {e.max}."))
+        out += _against(where, value, e)
     return out
+
+
+@dataclass(frozen=True)
+class Statistic:
+    """A bound's metric over a scenario's replicates.
+
+    Attributes
+    ----------
+    where : str
+        The metric (with its window or breakpoint).
+    stat : str
+        The statistic the bound takes (:data:`STATS`).
+    value : float or bool or None
+        The statistic (``each``: whether every replicate met the bound; None when no replicate
+        gives the metric).
+    values : tuple
+        The metric per replicate, in the order of the seeds (None where a replicate lacks it).
+    seeds : tuple of int
+    """
+
+    where: str
+    stat: str
+    value: object
+    values: tuple
+    seeds: tuple
+
+    @property
+    def given(self) -> list[float]:
+        """The replicates' values that are numbers (finite or not)."""
+        return [float(v) for v in self.values if isinstance(v, int | float) and not isinstance(v, bool)]
+
+    def spread(self) -> str:
+        """``min 0.87, median 1.21, max 1.55 over 6 of 8`` (the numbers given), or ``''``."""
+        g = sorted(self.given)
+        if not g:
+            return ""
+        return f"min {g[0]:.4g}, median {_median(g):.4g}, max {g[-1]:.4g} over {len(g)} of {len(self.values)}"
+
+
+def _median(values: list[float]) -> float:
+    g = sorted(values)
+    n = len(g)
+    return g[n // 2] if n % 2 else 0.5 * (g[n // 2 - 1] + g[n // 2])
+
+
+def check_replicates(summaries, seeds, expect) -> tuple[list[Violation], list[Statistic]]:
+    """Evaluate every bound over a scenario's replicates.
+
+    Parameters
+    ----------
+    summaries : sequence of dict or None
+        Each replicate's summary (None: it wrote none, e.g. its plant could not start).
+    seeds : sequence of int
+        The replicates' seeds, in the same order.
+    expect : sequence of ExpectSpec
+        The scenario's bounds, each with its ``stat``.
+
+    Returns
+    -------
+    violations : list of Violation
+    statistics : list of Statistic
+        One per bound, in the order of ``expect``.
+    """
+    out: list[Violation] = []
+    stats: list[Statistic] = []
+    n = len(summaries)
+    for e in expect:
+        where = where_of(e)
+        values, missing = [], []
+        for s in summaries:
+            try:
+                values.append(metric_value(s, e) if s is not None else None)
+                missing.append(s is None)
+            except KeyError:
+                values.append(None)
+                missing.append(True)
+        stat = getattr(e, "stat", "each")
+        if stat == "each":
+            bad = []
+            for seed, s, v, gone in zip(seeds, summaries, values, missing, strict=True):
+                if gone:
+                    why = (
+                        "wrote no summary" if s is None else "has no such metric (it may have stopped early)"
+                    )
+                    bad.append(Violation(f"{where} (seed {seed})", f"the replicate {why}."))
+                else:
+                    bad += _against(f"{where} (seed {seed})", v, e)
+            out += bad
+            stats.append(Statistic(where, stat, not bad, tuple(values), tuple(seeds)))
+            continue
+        if stat == "fraction":
+            value = sum(1 for v in values if v is True) / n if n else None
+        else:
+            numbers = [float(v) for v in values if isinstance(v, int | float) and not isinstance(v, bool)]
+            value = None
+            if numbers:
+                value = {
+                    "median": _median,
+                    "mean": lambda g: sum(g) / len(g),
+                    "min": min,
+                    "max": max,
+                }[stat](numbers)
+        stats.append(Statistic(where, stat, value, tuple(values), tuple(seeds)))
+        label = f"{where} ({stat} over {n} replicates)"
+        if value is None:
+            out.append(Violation(label, "no replicate gives this metric."))
+        else:
+            out += _against(label, value, e)
+    return out, stats
 
 
 __all__ = [
     "APPLIED_METRICS",
+    "BOOLEAN_METRICS",
     "BREAKPOINT_METRICS",
     "METRICS",
     "OPEN_BLOCKS",
     "PUSH_METRICS",
     "SLIP_KEYS",
+    "STATS",
     "SUMMARY_PATHS",
     "WINDOW_METRICS",
     "WINDOW_SLIP_METRICS",
     "Z_METRICS",
     "Z_WINDOW_METRICS",
+    "Statistic",
     "Violation",
     "check_expectations",
+    "check_replicates",
     "expect_problem",
+    "metric_value",
+    "where_of",
 ]

@@ -211,7 +211,7 @@ def run(
 
     Examples
     --------
-    >>> r = run(load_scenario("scenarios/paper_section5.yaml"), out="runs/paper")
+    >>> r = run(load_scenario("paper_section5"), out="runs/paper")
     >>> r.metrics["z_norm_max"]  # doctest: +SKIP
     2.4987...
     >>> r.timeseries["position_error"].max()  # doctest: +SKIP

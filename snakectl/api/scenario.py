@@ -21,8 +21,8 @@ def load_scenario(path, overrides=None, /, **keywords) -> Scenario:
     Parameters
     ----------
     path : str or os.PathLike
-        The scenario's YAML file (``scenarios/paper_section5.yaml``; relative to the working
-        directory).
+        The scenario's YAML file (relative to the working directory), or the name of a shipped
+        scenario (``"paper_section5"``; ``snakectl list``): a file that exists wins.
     overrides : mapping, optional
         Dotted keys to values, as one mapping (``{"controller.k_g": 2.0}``): applied before the
         keywords.
@@ -50,7 +50,7 @@ def load_scenario(path, overrides=None, /, **keywords) -> Scenario:
 
     Examples
     --------
-    >>> scen = load_scenario("scenarios/paper_section5.yaml", **{"controller.k_g": 2.0})
+    >>> scen = load_scenario("paper_section5", **{"controller.k_g": 2.0})
     >>> scen.spec.controller.k_g
     2.0
     """

@@ -223,7 +223,28 @@ def _is_client(scheduler) -> bool:
     return hasattr(scheduler, "scheduler") and hasattr(scheduler, "security")
 
 
-def _executor(workers, scheduler, security, out: Path):
+def executor_for(workers, scheduler, security, out: Path):
+    """The executor of a study's points: the local pool (its workers' logs in ``out/workers``), or
+    a Dask cluster at a scheduler's address or behind a client.
+
+    Parameters
+    ----------
+    workers : int or None
+        From :func:`check_executor`.
+    scheduler : str or distributed.Client or None
+    security : str or os.PathLike or None
+    out : Path
+        The study's folder.
+
+    Returns
+    -------
+    LocalPool or DaskExecutor
+
+    Raises
+    ------
+    ScenarioError
+        An address that is not a scheduler's, or one that cannot be reached.
+    """
     if scheduler is None:
         from snakectl.study.pool import LocalPool
 
@@ -278,7 +299,7 @@ def sweep(
     Parameters
     ----------
     study : str or os.PathLike or snakectl.study.points.Study
-        A study file (``studies/tf_size.yaml``), or one loaded by
+        A study file, the name of a shipped study (``"tf_size"``), or one loaded by
         :func:`snakectl.study.points.load_study`.
     workers : int, optional
         Worker processes on this machine (default: the cores this process may use).
@@ -293,7 +314,7 @@ def sweep(
         Keep the points an earlier sweep in the folder completed with the same settings and
         sources; run the others.
     security : str or os.PathLike, optional
-        A TLS settings file (``studies/README.md``) for a ``tls://`` scheduler address.
+        A TLS settings file (``snakectl/studies/README.md``) for a ``tls://`` scheduler address.
     on_row : callable, optional
         ``on_row(row, done, total)`` as each point finishes (row None once at the start).
 
@@ -315,9 +336,9 @@ def sweep(
         raise ScenarioError("--out", None, "the output folder is empty.", "give a folder path.")
     folder = RUNS / f"study-{plan.name}" if out is None else Path(out)
     check_folder(folder, plan, resume)  # before a cluster is contacted or a worker started
-    executor = _executor(workers, scheduler, security, folder)
+    executor = executor_for(workers, scheduler, security, folder)
     outcome = run_sweep(plan, folder, executor, resume=resume, on_row=on_row)
     return Study(outcome.folder, outcome.signum)
 
 
-__all__ = ["Study", "check_executor", "sweep"]
+__all__ = ["Study", "check_executor", "executor_for", "sweep"]

@@ -1,7 +1,7 @@
 """The base of every settings model: strict, frozen, finite.
 
 Components receive their validated spec itself (no parallel dataclass validates it again);
-defaults and documentation live on the fields, and ``scenarios/README.md``'s key table is
+defaults and documentation live on the fields, and ``snakectl/scenarios/README.md``'s key table is
 generated from them (``python -m snakectl.io.schema_doc``).
 """
 

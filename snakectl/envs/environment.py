@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from dm_control.rl import control
 
 from snakectl.envs.physics import SnakePhysics
 from snakectl.envs.task import Tracking
+from snakectl.io import shipped
 from snakectl.io.errors import ScenarioError
 from snakectl.io.loading import load_scenario
 from snakectl.io.run import build_plant
 
 #: The scenario :func:`load` and ``snakectl/Tracking-v0`` use when none is given.
-DEFAULT_SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "paper_section5_mujoco_fast.yaml"
+DEFAULT_SCENARIO = shipped.folder("scenario") / "paper_section5_mujoco_fast.yaml"
 
 
 def _check(scen) -> None:
@@ -25,7 +24,7 @@ def _check(scen) -> None:
             path,
             "plant.type",
             f"the environment runs on MuJoCo contact physics; this scenario's plant is {spec.plant.type!r}.",
-            "use a MuJoCo scenario (e.g. scenarios/paper_section5_mujoco_fast.yaml) or pass "
+            "use a MuJoCo scenario (e.g. paper_section5_mujoco_fast) or pass "
             "plant={'type': 'mujoco'} to load (snakectl episode: --plant mujoco).",
         )
     if spec.control_mode != "zoh":

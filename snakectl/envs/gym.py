@@ -2,7 +2,7 @@
 
 ``import snakectl.envs`` registers it as ``snakectl/Tracking-v0``::
 
-    env = gymnasium.make("snakectl/Tracking-v0", scenario="scenarios/paper_section5_mujoco_fast.yaml",
+    env = gymnasium.make("snakectl/Tracking-v0", scenario="paper_section5_mujoco_fast",
                          render_mode="rgb_array")
 
 Observations are a ``Dict`` of the task's arrays, actions a ``Box`` of the two joint rates

@@ -65,8 +65,10 @@ def _short(value) -> str:
 
 
 _FIXES = {
-    "extra_forbidden": "remove the key or correct its spelling (scenarios/README.md lists every key).",
-    "missing": "add the key (scenarios/README.md documents it).",
+    "extra_forbidden": (
+        "remove the key or correct its spelling (snakectl/scenarios/README.md lists every key)."
+    ),
+    "missing": "add the key (snakectl/scenarios/README.md documents it).",
 }
 
 
@@ -93,7 +95,7 @@ def format_validation(path: str, err: ValidationError, data: dict | None = None)
     key = key_of(first["loc"]) or None
     typ = first["type"]
     msg = first["msg"].removeprefix("Value error, ")
-    fix = _FIXES.get(typ, "give a value of the documented type and range (scenarios/README.md).")
+    fix = _FIXES.get(typ, "give a value of the documented type and range (snakectl/scenarios/README.md).")
     if typ == "extra_forbidden":
         problem = "this key is not part of the scenario schema."
         holder = model_at(first["loc"])
@@ -101,7 +103,8 @@ def format_validation(path: str, err: ValidationError, data: dict | None = None)
         close = difflib.get_close_matches(str(first["loc"][-1]), allowed, n=1)
         if close:
             fix = (
-                f"did you mean '{close[0]}'? Otherwise remove the key (scenarios/README.md lists every key)."
+                f"did you mean '{close[0]}'? Otherwise remove the key (snakectl/scenarios/README.md "
+                "lists every key)."
             )
         for union_path, kind in UNION_PATHS.items():
             node = data
@@ -124,7 +127,7 @@ def format_validation(path: str, err: ValidationError, data: dict | None = None)
     elif typ == "union_tag_invalid":
         ctx = first.get("ctx", {})
         problem = f"type {ctx.get('tag')!r} is not one of {ctx.get('expected_tags')}."
-        fix = "set 'type' to one of those (scenarios/README.md)."
+        fix = "set 'type' to one of those (snakectl/scenarios/README.md)."
         key = (key + ".type") if key else "type"
     else:
         got = first.get("input")

@@ -15,6 +15,7 @@ from pydantic import ValidationError
 from snakectl.analysis.checks import expect_problem
 from snakectl.core import registry
 from snakectl.core.spec import scalar_types
+from snakectl.io import shipped
 from snakectl.io.errors import ScenarioError, format_validation
 from snakectl.io.scenario import RESERVED_COLUMNS, Scenario
 from snakectl.io.schema import DEFAULT_TYPES, UNION_PATHS, models_in, scenario_model
@@ -213,14 +214,20 @@ def _from_override(key: str | None, dotted: str) -> bool:
     return key is not None and (key == dotted or key.startswith((dotted + ".", dotted + "[")))
 
 
-def read_mapping(path, example: str = "scenarios/paper_section5.yaml") -> tuple[Path, str, dict]:
+def read_mapping(
+    path, example: str = "paper_section5", kind: str | None = "scenario"
+) -> tuple[Path, str, dict]:
     """Read a YAML file that must hold one mapping (a scenario, a study), strictly.
 
     Parameters
     ----------
     path : str or Path
+        The file, or (``kind`` given) the name of a shipped file of that kind
+        (:mod:`snakectl.io.shipped`); an existing file wins over a shipped name.
     example : str
-        A shipped file of the same kind, named in the fixes.
+        A file of the same kind, named in the fixes.
+    kind : {"scenario", "study"} or None
+        The kind of shipped files a bare name may stand for (None: none).
 
     Returns
     -------
@@ -235,13 +242,17 @@ def read_mapping(path, example: str = "scenarios/paper_section5.yaml") -> tuple[
     ScenarioError
         Naming the file and the fix.
     """
-    p = Path(path)
+    p = Path(path) if kind is None else shipped.resolve(path, kind)
     if not p.is_file():
+        fix = f"give the path of a YAML file of this kind, e.g. {example}"
+        if kind is not None:
+            listed = ", ".join(shipped.names(kind))
+            fix += f", or the name of a shipped {kind} ({listed}; `snakectl list` describes them)"
         raise ScenarioError(
             str(p),
             None,
             "the file does not exist." if not p.exists() else "this is not a file.",
-            f"give the path of a YAML file of this kind, e.g. {example}.",
+            fix + ".",
         )
     size = p.stat().st_size
     if size > MAX_FILE_BYTES:
@@ -475,7 +486,7 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             path,
             "reference",
             "give exactly one of 'table' and 'generator'.",
-            "keep the table, or replace it by a generator (scenarios/README.md).",
+            "keep the table, or replace it by a generator (snakectl/scenarios/README.md).",
         )
     try:
         rows = ref.rows
@@ -669,6 +680,15 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
         if found is not None:
             sub, problem, fix = found
             raise ScenarioError(path, f"expect[{i}]" + (f".{sub}" if sub else ""), problem, fix)
+    if spec.replicates > 1 and not spec.perturbations.draws_from_seed():
+        raise ScenarioError(
+            path,
+            "replicates",
+            f"the {spec.replicates} replicates would differ only in their seed, and this scenario draws "
+            "nothing from it (no sensor noise, wheel-friction range or rough floor under perturbations): "
+            "every replicate would be the same run.",
+            "set replicates: 1, or add the random perturbation whose spread the bounds should cover.",
+        )
     if spec.control_mode == "continuous":
         plant_ok = getattr(type(spec.plant), "supports_continuous", False)
         ctrl_ok = plant_ok and controller.continuous() is not None

@@ -279,14 +279,14 @@ def _timing_kind(scen: Scenario, plant, controller) -> str:
     return "per_evaluation"
 
 
-def _strict_json(value):
+def strict_json(value):
     """The summary with every non-finite number as null: strict JSON, which every reader parses."""
     if isinstance(value, dict):
-        return {k: _strict_json(v) for k, v in value.items()}
+        return {k: strict_json(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_strict_json(v) for v in value]
+        return [strict_json(v) for v in value]
     if isinstance(value, np.ndarray | np.generic):
-        return _strict_json(value.tolist())
+        return strict_json(value.tolist())
     if isinstance(value, float) and not np.isfinite(value):
         return None
     return value
@@ -450,7 +450,7 @@ def _write_summary(out: Path, summary: dict) -> None:
     so the write is never cut in half."""
     tmp = out / ("summary.json" + _TMP)
     with signals.deferred():
-        tmp.write_text(json.dumps(_strict_json(summary), indent=2, allow_nan=False))
+        tmp.write_text(json.dumps(strict_json(summary), indent=2, allow_nan=False))
         tmp.replace(out / "summary.json")
 
 
@@ -774,7 +774,7 @@ def run_scenario(
             "command": " ".join(sys.argv),
         }
         _finish_summary(summary, identity, stop, result.completed)
-        summary = _strict_json(summary)
+        summary = strict_json(summary)
         summary["files"] = list(written)
         if keep:
             phase("recording")
@@ -921,6 +921,7 @@ __all__ = [
     "simulate_scenario",
     "source_digest",
     "stale_files",
+    "strict_json",
     "timeseries",
     "versions",
 ]

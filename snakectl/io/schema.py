@@ -123,8 +123,13 @@ class ExpectSpec(Spec):
     """Upper bound."""
     equals: bool | int | float | str | None = None
     """Exact value (e.g. ``completed: true``)."""
+    stat: Literal["each", "median", "mean", "min", "max", "fraction"] = "each"
+    """Over the scenario's ``replicates``: ``each`` holds every replicate to the bound; ``median``,
+    ``mean``, ``min``, ``max`` bound that statistic of the metric over the replicates that give it;
+    ``fraction`` bounds the share of replicates (0 to 1) whose metric is true (``completed``).
+    """
     note: str = ""
-    """Why this bound: the claim, the measured value, the margin."""
+    """Why this bound: the claim, the measured value and its spread, the margin."""
 
 
 class _ScenarioFields(Spec):
@@ -147,9 +152,15 @@ class _ScenarioFields(Spec):
     continuous-time closed loop of Theorem 1, integrated by RK4 with the law at every stage (kinematic
     plant, a controller with a continuous form).
     """
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1000)] = 0
     """Seed (>= 0) of every random draw: the sensor noise and the MuJoCo wheel frictions and terrain of
     `perturbations` (each from its own stream of the seed); the same seed gives the same run."""
+    replicates: Annotated[int, Field(ge=1, le=1000)] = 1
+    """How many runs ``snakectl check`` and the regression tests hold the ``expect:`` bounds over: the
+    seeds ``seed``, ``seed + 1``, ..., every other key alike (``snakectl run`` runs ``seed`` alone). Each
+    bound's ``stat`` says which statistic of the replicates it bounds. For figures that spread with the
+    draws of ``perturbations`` (a terrain, sensor noise): a bound on one draw is a bound on luck.
+    """
     time_scale: _Scale | Annotated[list[_Scale], Field(min_length=1)] = 1.0
     """Slow the scenario by s (1 <= s <= 1000) along the same path: duration and row times x s,
     velocities / s, ramp slopes / s^2, gains k_g, k_eta / s, beta / s^2; ``control_rate_hz`` is not
@@ -170,14 +181,15 @@ class _ScenarioFields(Spec):
     """Initial state."""
     perturbations: PerturbationSpec = PerturbationSpec()
     """Sensor noise, delays, actuator limits, model mismatch and (MuJoCo) friction, payload, floor and
-    pushes; none by default. See scenarios/README.md, 'Perturbations'.
+    pushes; none by default. See snakectl/scenarios/README.md, 'Perturbations'.
     """
     stop: StopSpec = StopSpec()
     """When a run gives up."""
     outputs: OutputSpec = OutputSpec()
     """What a run writes."""
     expect: list[ExpectSpec] = []
-    """Bounds on the summary that ``snakectl check`` and ``tests/test_regression.py`` hold the run to."""
+    """Bounds on the summary that ``snakectl check`` and ``tests/test_regression.py`` hold the run (or,
+    with ``replicates``, the replicates) to."""
 
 
 assert tuple(CONTROL_MODES) == _ScenarioFields.model_fields["control_mode"].annotation.__args__

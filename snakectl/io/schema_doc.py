@@ -1,4 +1,4 @@
-"""The key table of ``scenarios/README.md``, generated from the scenario schema.
+"""The key table of ``snakectl/scenarios/README.md``, generated from the scenario schema.
 
 Every row comes from a field of a settings model: its dotted key, its default, the range its
 constraints allow, and its docstring; the component keys (``plant``, ``controller``,
@@ -30,7 +30,7 @@ def marker(module: str) -> str:
 
 BEGIN = marker("snakectl.io.schema_doc")
 END = "<!-- end of keys -->"
-README = Path(__file__).resolve().parents[2] / "scenarios" / "README.md"
+README = Path(__file__).resolve().parents[1] / "scenarios" / "README.md"
 
 
 def _default(info) -> str:

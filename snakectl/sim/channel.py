@@ -182,6 +182,10 @@ class PerturbationSpec(Spec):
             out.append("actuator.torque_limit_nm")
         return out
 
+    def draws_from_seed(self) -> bool:
+        """Whether any part of the block is random (two seeds give two different runs)."""
+        return bool(np.any(self.sensor_noise.std.vector())) or self.physical().draws_from_seed()
+
     def channel_is_null(self) -> bool:
         """Whether sensing, delays and actuator rate limits are all the identity."""
         n, a = self.sensor_noise, self.actuator

@@ -89,7 +89,9 @@ def load_security(path: str | None):
                 f"Dask's TLS configuration cannot be used ({exc}).",
                 "give --security FILE, or correct distributed.comm.tls in ~/.config/dask/.",
             ) from None
-    p, _, data = read_mapping(path, "a YAML file with tls_ca_file, tls_client_cert, tls_client_key")
+    p, _, data = read_mapping(
+        path, "a YAML file with tls_ca_file, tls_client_cert, tls_client_key", kind=None
+    )
     unknown = sorted(set(data) - set(SECURITY_KEYS))
     if unknown:
         raise ScenarioError(
@@ -118,7 +120,7 @@ def load_security(path: str | None):
             str(p),
             None,
             f"Dask refuses these TLS settings ({exc}).",
-            "correct the values (studies/README.md).",
+            "correct the values (snakectl/studies/README.md).",
         ) from None
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -13,6 +13,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from snakectl.analysis.checks import expect_problem
+from snakectl.io import shipped
 from snakectl.io.errors import ScenarioError
 from snakectl.io.loading import load_scenario, read_mapping
 from snakectl.io.run import settings_digest
@@ -20,7 +21,7 @@ from snakectl.io.scenario import Scenario
 from snakectl.study.spec import MAX_POINTS, LogUniformSpec, NormalSpec, StudySpec, UniformSpec
 from snakectl.study.table import ROW_COLUMNS
 
-_EXAMPLE = "studies/tf_size.yaml"
+_EXAMPLE = "tf_size"
 _DIST_TAGS = {"uniform", "log_uniform", "normal"}
 
 
@@ -40,6 +41,11 @@ class Point:
         SHA-256 of the resolved scenario (:func:`snakectl.io.run.settings_digest`).
     kind : str
         ``plant/controller/control_mode``: the points of one kind use the same compiled kernels.
+    refused : str or None
+        Why the scenario refuses this point when its seed alone makes it unrunnable (a terrain or
+        a friction draw on which the snake does not come to rest) while the same point at another
+        seed runs: the point is a row that says so (``stop_reason: bad_input``), not a reason to
+        refuse the study.
     """
 
     id: str
@@ -47,6 +53,7 @@ class Point:
     overrides: dict
     digest: str
     kind: str = ""
+    refused: str | None = None
 
 
 @dataclass
@@ -105,14 +112,17 @@ def _format(path: Path, err: ValidationError) -> ScenarioError:
     if first["type"] == "extra_forbidden":
         problem, fix = (
             "this key is not part of the study schema.",
-            "remove it or correct its spelling (studies/README.md lists every key).",
+            "remove it or correct its spelling (snakectl/studies/README.md lists every key).",
         )
     elif first["type"] == "missing":
-        problem, fix = "this required key is missing.", "add it (studies/README.md documents it)."
+        problem, fix = "this required key is missing.", "add it (snakectl/studies/README.md documents it)."
     else:
         got = first.get("input")
         shown = "" if isinstance(got, dict | list) else f" (got {got!r})"
-        problem, fix = f"{msg}{shown}.", "give a value of the documented type and range (studies/README.md)."
+        problem, fix = (
+            f"{msg}{shown}.",
+            "give a value of the documented type and range (snakectl/studies/README.md).",
+        )
     if len(errors) > 1:
         fix += f" {len(errors) - 1} more problem(s) in this file will be reported once this one is fixed."
     return ScenarioError(str(path), key, problem, fix)
@@ -233,7 +243,7 @@ def _check_figures(study: Study) -> None:
                     str(study.path),
                     f"{where}.{k}",
                     f"{column!r}: {problem}",
-                    "name a swept key or a summary value (studies/README.md).",
+                    "name a swept key or a summary value (snakectl/studies/README.md).",
                 )
 
 
@@ -254,19 +264,46 @@ def load_study(path) -> Study:
         Naming the study file (or the base scenario), the key and the fix; a point the scenario
         schema refuses is named with its values.
     """
-    p, text, data = read_mapping(path, _EXAMPLE)
+    p, text, data = read_mapping(path, _EXAMPLE, kind="study")
+    return plan_study(p, text, data)
+
+
+def plan_study(p: Path, text: str, data: dict) -> Study:
+    """A study from its file's content, every point validated (:func:`load_study` once the file
+    is read; a study built in code, such as a scenario's replicates, starts here).
+
+    Parameters
+    ----------
+    p : Path
+        The study file (named in messages; ``base`` is relative to its folder).
+    text : str
+        Its text, as recorded in ``study.json``.
+    data : dict
+        Its mapping.
+
+    Returns
+    -------
+    Study
+
+    Raises
+    ------
+    ScenarioError
+    """
     try:
         spec = StudySpec.model_validate(data)
     except ValidationError as exc:
         raise _format(p, exc) from None
     base = (p.parent / spec.base).resolve()
+    if not base.is_file():  # a shipped scenario's name (a relative path that exists wins)
+        base = shipped.shipped(spec.base) or base
     if not base.is_file():
         raise ScenarioError(
             str(p),
             "base",
-            f"the base scenario {spec.base!r} is not a file (looked for {base}).",
-            "give the path of a scenario YAML file relative to the study file, e.g. "
-            "../scenarios/paper_section5.yaml.",
+            f"the base scenario {spec.base!r} is neither a file (looked for {base}) nor the name of a "
+            "shipped scenario.",
+            "give the path of a scenario YAML file relative to the study file, or a shipped scenario's "
+            f"name ({', '.join(shipped.names())}).",
         )
     keys, axes, where = _axes(spec)
     seen: dict[str, str] = {}
@@ -307,16 +344,36 @@ def load_study(path) -> Study:
     study.has_slip = bool(getattr(first.spec.plant, "keeps_slip_log", False))
     study.n_windows = len(first.rows)
     width = max(4, len(str(n - 1)))
+    # seeds are the innermost axis: the points of one group differ in their seed alone
+    group: list[tuple[Point, ScenarioError | None]] = []
+
+    def close_group() -> None:
+        refusals = [err for _, err in group if err is not None]
+        if refusals and len(refusals) == len(group):  # no seed runs: the point itself is bad input
+            raise refusals[0]
+        for point, err in group:
+            study.points.append(point if err is None else replace(point, refused=err.message))
+        group.clear()
+
     for i, steps in enumerate(itertools.product(*axes)):
         values = {k: v for step in steps for k, v in step}
         overrides = {**spec.set, **values}
         pid = f"p{i:0{width}d}"
         shown = ", ".join(f"{k} = {v!r}" for k, v in values.items())
-        scen = scenario(overrides, f"point {pid}", shown)
-        kind = f"{scen.spec.plant.type}/{scen.spec.controller.type}/{scen.spec.control_mode}"
-        study.points.append(Point(pid, values, overrides, settings_digest(scen), kind))
+        try:
+            scen = scenario(overrides, f"point {pid}", shown)
+        except ScenarioError as exc:
+            if spec.seeds is None:
+                raise
+            group.append((Point(pid, values, overrides, ""), exc))
+        else:
+            kind = f"{scen.spec.plant.type}/{scen.spec.controller.type}/{scen.spec.control_mode}"
+            group.append((Point(pid, values, overrides, settings_digest(scen), kind), None))
+        n_seeds = len(axes[-1]) if spec.seeds is not None else 1
+        if (i + 1) % n_seeds == 0:
+            close_group()
     _check_figures(study)
     return study
 
 
-__all__ = ["Point", "Study", "column_problem", "load_study"]
+__all__ = ["Point", "Study", "column_problem", "load_study", "plan_study"]

@@ -1,4 +1,4 @@
-"""The key table of ``studies/README.md``, generated from the study schema.
+"""The key table of ``snakectl/studies/README.md``, generated from the study schema.
 
 The rows come from :class:`snakectl.study.spec.StudySpec`'s fields and docstrings, as the
 scenario's table does (:mod:`snakectl.io.schema_doc`); ``tests/test_study_points.py`` fails when
@@ -16,7 +16,7 @@ from snakectl.io import schema_doc
 from snakectl.study.spec import StudySpec
 
 BEGIN = schema_doc.marker("snakectl.study.schema_doc")
-README = Path(__file__).resolve().parents[2] / "studies" / "README.md"
+README = Path(__file__).resolve().parents[1] / "studies" / "README.md"
 
 
 def key_table() -> str:

@@ -1,4 +1,4 @@
-"""The study schema: what a ``STUDY.yaml`` holds (documented key by key in ``studies/README.md``).
+"""The study schema: what a ``STUDY.yaml`` holds (documented key by key in ``snakectl/studies/README.md``).
 
 A study is a base scenario and the points at which to run it: the Cartesian product of its
 ``grid`` axes, its ``zip`` blocks (lists stepped together, one axis each), its ``random`` draws
@@ -166,7 +166,8 @@ class StudySpec(Spec):
     description: str = ""
     """Free text: the question the study answers."""
     base: Annotated[str, Field(min_length=1)]
-    """The scenario every point starts from: a path relative to the study file."""
+    """The scenario every point starts from: a path relative to the study file, or the name of a shipped
+    scenario (``paper_section5``; ``snakectl list``)."""
     set: dict[str, Any] = {}
     """Dotted scenario keys set at every point (e.g. ``duration: 10`` for a quick study)."""
     grid: dict[str, Annotated[list[Any], Field(min_length=1)]] = {}

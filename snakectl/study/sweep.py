@@ -56,9 +56,10 @@ class SweepOutcome:
         return [r for r in self.rows if not r["completed"]]
 
 
-def check_folder(out: Path, study: Study, resume: bool) -> None:
+def check_folder(out: Path, study: Study, resume: bool, inputs: tuple[str, ...] = ()) -> None:
     """Refuse a folder that holds something other than this study's earlier sweep, or one that
     holds it without ``--resume`` (a sweep never overwrites results it was not asked to continue).
+    ``inputs``: files of the folder that the study itself reads (its study and scenario file).
 
     Raises
     ------
@@ -73,7 +74,7 @@ def check_folder(out: Path, study: Study, resume: bool) -> None:
             "the output path exists and is not a folder.",
             "give --out (out= in Python) a folder path.",
         )
-    entries = sorted(os.listdir(out))
+    entries = sorted(set(os.listdir(out)) - set(inputs))
     if not entries:
         return
     try:
@@ -173,7 +174,9 @@ def _write_info(out: Path, info: dict) -> None:
     os.replace(tmp, out / "study.json")
 
 
-def sweep(study: Study, out, executor, resume: bool = False, on_row=None) -> SweepOutcome:
+def sweep(
+    study: Study, out, executor, resume: bool = False, on_row=None, inputs: tuple[str, ...] = ()
+) -> SweepOutcome:
     """Run every point of a study and write its folder.
 
     Parameters
@@ -190,6 +193,8 @@ def sweep(study: Study, out, executor, resume: bool = False, on_row=None) -> Swe
         those that did not complete included.
     on_row : callable, optional
         ``on_row(row, done, total)`` as each point finishes (progress).
+    inputs : tuple of str
+        Files already in ``out`` that the study reads (:func:`check_folder`).
 
     Returns
     -------
@@ -200,7 +205,7 @@ def sweep(study: Study, out, executor, resume: bool = False, on_row=None) -> Swe
     from snakectl.study.figures import write_figures
 
     out = Path(out)
-    check_folder(out, study, resume)
+    check_folder(out, study, resume, inputs)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -225,6 +230,7 @@ def sweep(study: Study, out, executor, resume: bool = False, on_row=None) -> Swe
                 "overrides": p.overrides,
                 "settings_sha256": p.digest,
                 "folder": f"points/{p.id}",
+                **({"refused": p.refused} if p.refused is not None else {}),
             }
             for p in study.points
         ],
@@ -243,7 +249,9 @@ def sweep(study: Study, out, executor, resume: bool = False, on_row=None) -> Swe
     pending = []
     for p in study.points:
         before = _done_before(out / "points" / p.id, p) if resume else None
-        if before is not None:
+        if p.refused is not None:  # its seed's draw cannot run: a row that says so, nothing started
+            table.add(_row(p, {"stop_reason": "bad_input", "error": p.refused}, 0.0, None))
+        elif before is not None:
             table.add(
                 make_row(
                     p,

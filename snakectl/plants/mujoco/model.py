@@ -1,7 +1,7 @@
 """The MuJoCo model of the snake: configuration, MJCF editing, compilation, named addresses.
 
-``models/scene.xml`` (which includes ``models/snake.xml``) holds the model at the default
-configuration. :func:`build_mjcf` loads it with ``dm_control.mjcf`` and edits its elements to a
+``models/scene.xml`` (beside this module; it includes ``models/snake.xml``) holds the model at the
+default configuration. :func:`build_mjcf` loads it with ``dm_control.mjcf`` and edits its elements to a
 :class:`~snakectl.plants.mujoco.spec.MujocoPlantSpec` (geometry, masses, contact, solver options,
 actuators) and gamma* (the frame R_c);
 the XML is never copied or templated. :func:`build_model` compiles the result, and
@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 
 import mujoco
@@ -56,8 +57,9 @@ from snakectl.plants.mujoco.perturbations import (
 )
 from snakectl.plants.mujoco.spec import LINK_RADIUS, SEGMENTS, WHEEL_WIDTH, WHEELS, MujocoPlantSpec
 
-#: Folder of the MJCF files.
-MODELS_DIR = Path(__file__).resolve().parents[3] / "models"
+#: Folder of the MJCF files: package data beside this module (dm_control.mjcf resolves the
+#: scene's include against it, so it must be a folder on disk, as it is in an installed wheel).
+MODELS_DIR = Path(str(resources.files(__package__) / "models"))
 #: The scene: robot (snake.xml, included), floor, light, camera, contact sensors.
 SCENE_PATH = MODELS_DIR / "scene.xml"
 

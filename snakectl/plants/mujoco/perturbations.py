@@ -130,6 +130,14 @@ class PhysicalPerturbations(Spec):
             raise ValueError("wheel_friction must be [lo, hi] with 0 < lo <= hi <= 100")
         return self
 
+    def draws_from_seed(self) -> bool:
+        """Whether the plant draws from the scenario's seed: a range of wheel frictions wider than
+        a point, or a rough floor."""
+        w = self.wheel_friction
+        return (w is not None and w[0] < w[1]) or (
+            self.floor is not None and self.floor.roughness is not None
+        )
+
     def is_null(self) -> bool:
         """Whether this changes nothing of the plant."""
         f = self.floor

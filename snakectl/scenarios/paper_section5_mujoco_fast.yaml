@@ -5,7 +5,7 @@
 # steps anywhere. Each row runs at the smallest slow-down of the ladder 1, 2, 4, 6, 8, 12, 16, 24,
 # 32 at which the run up to its end keeps the worst wheel's lateral slip RMS under 0.5 % and no
 # wheel leaves the ground: found by
-#   snakectl fastest scenarios/paper_section5_mujoco_slow.yaml \
+#   snakectl fastest paper_section5_mujoco_slow \
 #     --set reference.blend_s=1 --set time_scale_ramp_s=1
 # row    paper time, s      s  run time, s   share  slip %*  friction
 #   0       0 - 5           4         20.0    2.9%    0.014      0.37
@@ -81,7 +81,7 @@ outputs:
   record_rate_hz: 10.0
 # Regression bounds: the criteria of the search; the path of g_r against the paper's; the tracking
 # window by window within 25 % of the kinematic plant under the same schedule
-# (snakectl run scenarios/paper_section5_mujoco_fast.yaml --plant kinematic).
+# (snakectl run paper_section5_mujoco_fast --plant kinematic).
 expect:
   - {metric: completed, equals: true}
   - {metric: duration_s, max: 679.428572, note: "simulated time; 1920 s at the uniform s = 32"}

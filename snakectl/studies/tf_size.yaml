@@ -5,7 +5,7 @@ name: tf_size
 description: >
   Tracking precision against peak joint rate over the transverse function's size eps (its Section V
   shaping kept) and the gain k_g, on the kinematic plant.
-base: ../scenarios/paper_section5.yaml
+base: paper_section5
 set:
   outputs.figures: false
 grid:

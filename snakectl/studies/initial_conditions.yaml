@@ -5,7 +5,7 @@ name: initial_conditions
 description: >
   100 random initial poses (x, y within 1 m, any heading) and shapes (phi1 in [0.5, 2.6] rad, phi2 in
   [-2.6, -0.5] rad) on the kinematic plant: distributions of the transient and of the final error.
-base: ../scenarios/paper_section5.yaml
+base: paper_section5
 set:
   outputs.figures: false
   initial.phi: [2.0943951023931953, -2.0943951023931953]   # a list, so that its items can be drawn

@@ -8,7 +8,7 @@ name: robustness
 description: >
   Sensor noise level x actuation delay -> max ||z|| and position error, digital TF law at 1 kHz on
   the paper's reference (t < 44 s), kinematic plant.
-base: ../scenarios/robust_noise.yaml
+base: robust_noise
 set:
   outputs.figures: false
   perturbations.sensor_noise.bias.theta: 0.0

@@ -6,7 +6,7 @@ name: feasibility
 description: >
   The paper's scenario on MuJoCo over time_scale x friction: worst-wheel lateral slip (in % of the
   run's speed), friction use and lift-off per reference row; the non-slip criterion is 0.5 %.
-base: ../scenarios/paper_section5_mujoco_slow.yaml
+base: paper_section5_mujoco_slow
 set:
   outputs.figures: false
 grid:

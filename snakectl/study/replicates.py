@@ -1,0 +1,247 @@
+"""A scenario's replicates: the scenario at the seeds ``seed``, ``seed + 1``, ..., run as a study
+and held to its ``expect:`` bounds, each over its ``stat``
+(:func:`snakectl.analysis.checks.check_replicates`).
+
+A figure that spreads over the draws of a scenario's perturbations (a terrain, sensor noise), or
+that a chaotic run moves with the last bits of a build, says nothing in one trajectory; its bound
+is on a statistic of the replicates (the median, the share that completed).
+
+The replicates' folder is a study's folder (``snakectl.Study.load`` reads it; ``snakectl sweep
+FOLDER/study.yaml --out FOLDER --resume`` continues it) with three more files:
+``scenario.yaml``, the scenario as resolved (overrides applied), which every replicate runs with
+its own seed; ``study.yaml``, the study of those seeds; and ``check.json``, the verdict: each
+bound's statistic with the value of every replicate, and the violations.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import yaml
+
+from snakectl.analysis.checks import Statistic, Violation, check_replicates
+from snakectl.io.errors import ScenarioError
+from snakectl.io.run import strict_json
+from snakectl.io.scenario import Scenario
+from snakectl.study.points import Study, plan_study
+from snakectl.study.sweep import STUDY_FILES, sweep
+
+#: What a replicate check writes besides a study's files.
+REPLICATE_FILES = ("scenario.yaml", "study.yaml", "check.json")
+#: The folders a study writes.
+_STUDY_DIRS = ("points", "figures", "workers")
+
+
+def seeds_of(scen: Scenario) -> list[int]:
+    """The replicates' seeds: ``seed`` to ``seed + replicates - 1``."""
+    return list(range(scen.spec.seed, scen.spec.seed + scen.spec.replicates))
+
+
+def study_name(scen: Scenario) -> str:
+    """The study's name: ``NAME-replicates``."""
+    return f"{scen.spec.name[:88]}-replicates"
+
+
+def check_folder(out: Path, scen: Scenario) -> None:
+    """Refuse a replicates' folder that is neither new, nor empty, nor an earlier replicate check
+    of the same scenario (which :func:`prepare` empties): nothing a user put there is removed.
+
+    Raises
+    ------
+    ScenarioError
+    """
+    _clear(Path(out), study_name(scen), dry=True)
+
+
+def _clear(out: Path, name: str, dry: bool = False) -> None:
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise ScenarioError(
+            str(out), None, "the output path exists and is not a folder.", "give --out a folder path."
+        )
+    entries = set(os.listdir(out))
+    if not entries:
+        return
+    try:
+        info = json.loads((out / "study.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        info = None
+    ours = set(STUDY_FILES) | set(REPLICATE_FILES) | set(_STUDY_DIRS)
+    if not isinstance(info, dict) or info.get("study") != name or not entries <= ours:
+        raise ScenarioError(
+            str(out),
+            None,
+            "the folder is not empty and is not an earlier replicate check of this scenario "
+            f"({', '.join(sorted(entries)[:3])}...).",
+            "give --out a new or empty folder (default runs/NAME-replicates).",
+        )
+    if dry:
+        return
+    for entry in entries:
+        path = out / entry
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
+
+
+def prepare(scen: Scenario, out: Path) -> Study:
+    """Write the replicates' scenario and study into ``out`` and plan the study.
+
+    Parameters
+    ----------
+    scen : Scenario
+        With ``replicates`` >= 1 and its overrides applied.
+    out : Path
+        The folder: new, empty, or an earlier replicate check of this scenario (emptied first).
+
+    Returns
+    -------
+    Study
+        One point per seed.
+    """
+    name = study_name(scen)
+    _clear(out, name)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ScenarioError(
+            str(out), None, f"the folder cannot be created ({exc.strerror}).", "give a writable --out."
+        ) from None
+    seeds = seeds_of(scen)
+    resolved = scen.spec.model_dump(mode="json")
+    (out / "scenario.yaml").write_text(
+        f"# {scen.spec.name} as resolved from {scen.path} (overrides applied): the scenario every\n"
+        "# replicate of this folder runs, each at its own seed.\n"
+        + yaml.safe_dump(resolved, sort_keys=False, allow_unicode=True),
+        encoding="utf-8",
+    )
+    data = {
+        "name": name,
+        "description": f"The {len(seeds)} replicates of {scen.spec.name} (seeds {seeds[0]} to {seeds[-1]}), "
+        "held to its expect: bounds by snakectl check.",
+        "base": "scenario.yaml",
+        "set": {"outputs.figures": False},
+        "seeds": seeds,
+        "outputs": {"recordings": "failed"},
+    }
+    text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+    (out / "study.yaml").write_text(text, encoding="utf-8")
+    return plan_study(out / "study.yaml", text, data)
+
+
+@dataclass
+class ReplicateOutcome:
+    """What :func:`run_replicates` returns.
+
+    Attributes
+    ----------
+    scenario : str
+    seeds : list of int
+    summaries : list of dict or None
+        Each replicate's summary, in the order of ``seeds`` (None: it wrote none).
+    violations : list of Violation
+    statistics : list of Statistic
+        One per ``expect:`` bound.
+    folder : Path
+    status : str
+        The sweep's: ``completed``, ``interrupted``, ``terminated`` or ``incomplete``.
+    signum : int or None
+        The signal that stopped it.
+    """
+
+    scenario: str
+    seeds: list[int]
+    summaries: list[dict | None]
+    violations: list[Violation]
+    statistics: list[Statistic]
+    folder: Path
+    status: str
+    signum: int | None = None
+    reasons: list[str | None] = field(default_factory=list)
+
+    @property
+    def holds(self) -> bool:
+        """Every replicate ran and every bound held."""
+        return self.status == "completed" and not self.violations
+
+    @property
+    def completed(self) -> int:
+        """How many replicates completed."""
+        return sum(1 for s in self.summaries if s is not None and s.get("completed") is True)
+
+
+def _summary(folder: Path) -> dict | None:
+    try:
+        return json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def run_replicates(scen: Scenario, out, executor, on_row=None) -> ReplicateOutcome:
+    """Run a scenario's replicates on an executor and hold them to the scenario's bounds.
+
+    Parameters
+    ----------
+    scen : Scenario
+    out : str or Path
+        The folder (:func:`prepare`).
+    executor : Executor
+        :class:`~snakectl.study.pool.LocalPool` or :class:`~snakectl.study.cluster.DaskExecutor`.
+    on_row : callable, optional
+        ``on_row(row, done, total)`` as each replicate finishes (row None once at the start).
+
+    Returns
+    -------
+    ReplicateOutcome
+        Also when a signal stopped the replicates: its ``status`` says so, and the bounds are
+        evaluated on the replicates that finished.
+    """
+    out = Path(out)
+    plan = prepare(scen, out)
+    outcome = sweep(plan, out, executor, on_row=on_row, inputs=REPLICATE_FILES[:2])
+    seeds = seeds_of(scen)
+    by_id = {r["point"]: r for r in outcome.rows}
+    summaries = [_summary(out / "points" / p.id) for p in plan.points]
+    reasons = [(by_id.get(p.id) or {}).get("stop_reason") for p in plan.points]
+    violations, statistics = check_replicates(summaries, seeds, scen.spec.expect)
+    result = ReplicateOutcome(
+        scen.spec.name, seeds, summaries, violations, statistics, out, outcome.status, outcome.signum, reasons
+    )
+    record = {
+        "scenario": scen.spec.name,
+        "scenario_file": str(scen.path),
+        "seeds": seeds,
+        "status": outcome.status,
+        "completed": result.completed,
+        "holds": result.holds,
+        "stop_reasons": reasons,
+        "bounds": [
+            {
+                **{k: v for k, v in e.model_dump(mode="json").items() if v is not None},
+                **{k: v for k, v in asdict(st).items() if k != "where"},
+                "where": st.where,
+            }
+            for e, st in zip(scen.spec.expect, statistics, strict=True)
+        ],
+        "violations": [asdict(v) for v in violations],
+    }
+    text = json.dumps(strict_json(record), indent=2, allow_nan=False)
+    (out / "check.json").write_text(text + "\n", encoding="utf-8")
+    return result
+
+
+__all__ = [
+    "REPLICATE_FILES",
+    "ReplicateOutcome",
+    "check_folder",
+    "prepare",
+    "run_replicates",
+    "seeds_of",
+    "study_name",
+]
