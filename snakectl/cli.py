@@ -157,7 +157,28 @@ def _report(scen, s: dict, out: Path) -> str:
             f"max friction use = {sl['friction_use_max']:.3g}",
         ]
     parts.append(f"wall {s['timing']['wall_s']:.2f} s -> {out}")
-    return "; ".join(parts)
+    line = "; ".join(parts)
+    verdict = (m.get("slip") or {}).get("non_slip")
+    return line if verdict is None else line + "\n" + _non_slip_line(m["slip"], verdict)
+
+
+def _non_slip_line(slip: dict, verdict: dict) -> str:
+    """The physics run's verdict on the kinematic model's non-slip assumption, in one line."""
+    lat, lift = slip["worst_wheel_lateral_rms_pct"], slip["liftoff_fraction_max"]
+    drift = (slip.get("replay_drift") or {}).get("position_max_pct_of_path")
+    if verdict["holds"] is None:
+        return (
+            "  non-slip assumption: not measured (the wheels did not move enough to compare slip with speed)"
+        )
+    head = "holds" if verdict["holds"] else "DOES NOT HOLD"
+    lifted = (
+        "no wheel lifted off" if lift == 0.0 else f"a wheel off the floor {100 * lift:.3g} % of the steps"
+    )
+    text = (
+        f"  non-slip assumption {head}: worst wheel lateral slip RMS {lat:.3g} % of speed "
+        f"(criterion < {verdict['lateral_rms_pct_bound']:g} %), {lifted}"
+    )
+    return text + (f"; the kinematic replay drifts {drift:.3g} % of the path" if drift is not None else "")
 
 
 def _replicated(args, scen) -> bool:

@@ -3,8 +3,11 @@
 * ``rng``: a numpy generator seeded from the test's own id, so that every test draws the same
   numbers on every run, whatever else runs before it.
 * ``ROOT``, ``SCENARIOS``: the repository root and its shipped scenarios.
-* marker ``slow``: a test that runs whole scenarios or waits for subprocesses (minutes); CI runs
-  every test, ``-m "not slow"`` gives a quick pass while working.
+* tiers: ``pytest`` runs the fast tier (every unit, mathematics, bad-input and short closed-loop
+  test, on both plants: minutes); ``pytest --tier full`` the tests marked ``full`` (every shipped
+  scenario in full, over its replicates, the notebook, the site, the viewer, signals, studies on a
+  pool and on Dask); ``--tier all`` both. A test named on the command line (``FILE::TEST``) runs
+  whatever its tier. CI runs the fast tier, then the full one.
 """
 
 from __future__ import annotations
@@ -26,10 +29,61 @@ RERUN = str(Path(sys.executable).with_name("rerun"))
 RERUN_ENV = dict(os.environ, CI="1", RERUN_ANALYTICS="0")
 
 
+TIERS = ("fast", "full", "all")
+
+
+def pytest_addoption(parser):
+    parser.addoption(
+        "--tier",
+        choices=TIERS,
+        default="fast",
+        help="fast (the default: unit, mathematics, bad-input, short closed loops), full (the tests "
+        "marked full: whole scenarios, replicates, notebook, site, viewer, studies), or all",
+    )
+
+
 def pytest_configure(config):
     config.addinivalue_line(
-        "markers", "slow: runs whole scenarios or subprocesses (deselect with -m 'not slow')"
+        "markers", "full: the full tier (whole scenarios, replicates, notebook, site, viewer, studies)"
     )
+    workers = getattr(config.option, "numprocesses", None)
+    if workers and not hasattr(config, "workerinput") and not config.option.collectonly:
+        _warm_kernels()
+
+
+#: Builds (or loads) the kernels of every kind of run the shipped scenarios make, in one process.
+_WARM = """
+from snakectl.io import shipped
+from snakectl.study.worker import warm
+for name in shipped.names():
+    warm({"base": str(shipped.folder("scenario") / f"{name}.yaml"), "overrides": {}})
+"""
+
+
+def _warm_kernels() -> None:
+    """Compile the kernels once before pytest-xdist starts its workers: numba's on-disk cache is
+    not safe for two processes compiling into it at once (the study pool does the same)."""
+    import subprocess
+    import time
+
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-c", _WARM], capture_output=True, text=True, env=RERUN_ENV)
+    if proc.returncode != 0:
+        raise RuntimeError(f"building the kernels before the workers start failed:\n{proc.stderr[-3000:]}")
+    print(f"kernels built or loaded in {time.perf_counter() - t0:.1f} s before the workers started")
+
+
+def pytest_collection_modifyitems(config, items):
+    tier = config.getoption("--tier")
+    if tier == "all" or any("::" in str(a) for a in config.args):  # a test named by its id runs
+        return
+    keep, drop = [], []
+    for item in items:
+        full = item.get_closest_marker("full") is not None
+        (keep if full == (tier == "full") else drop).append(item)
+    if drop:
+        config.hook.pytest_deselected(items=drop)
+        items[:] = keep
 
 
 @pytest.fixture

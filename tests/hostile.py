@@ -1,6 +1,6 @@
 """Helpers shared by the hostile-input tests (``tests/test_hostile_*.py``) that mutate a
 scenario: a short valid scenario, dotted edits, and the assertions on a refusal or an honest
-end. The CLI in a subprocess is :mod:`hostile_cli`'s.
+end. The CLI (in this process, as a subprocess would report it) is :mod:`hostile_cli`'s.
 
 Imported as a local module, like ``conftest``.
 """

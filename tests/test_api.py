@@ -46,6 +46,7 @@ def assert_frame_holds_npz(frame: pd.DataFrame, ts: dict) -> None:
     assert seen == set(frame.columns)
 
 
+@pytest.mark.full
 def test_the_acceptance_one_liner_prints_the_cli_figure(tmp_path):
     cwd = tmp_path  # a folder of the user's: the shipped scenario is named
     one = (
@@ -87,6 +88,7 @@ def test_run_timeseries_holds_every_signal_of_the_npz_with_units(tmp_path):
     pd.testing.assert_frame_equal(again.timeseries, frame)
 
 
+@pytest.mark.full
 def test_a_physics_run_frame_holds_the_slip_log_on_its_own_clock(tmp_path):
     r = snakectl.run(snakectl.load_scenario(MUJOCO_FAST, duration=6.0), out=tmp_path / "mj", record=False)
     ts = _npz(r.folder)
@@ -197,6 +199,7 @@ def test_compare_returns_figures_a_recording_and_the_metrics_side_by_side(tmp_pa
         snakectl.compare([a, quiet], out=tmp_path / "cmp2")
 
 
+@pytest.mark.full
 def test_sweep_returns_the_results_table(tmp_path):
     study = tmp_path / "k_g.yaml"
     study.write_text(

@@ -2,8 +2,9 @@
 
 Every malformed scenario is built in ``tmp_path`` from ``scenarios/paper_section5.yaml``
 (shortened to 0.5 s so that the one valid run stays quick) and run as
-``python -m snakectl.cli run FILE --out DIR``. Validation failures exit before any
-simulation, so only the positive control pays the Numba compile.
+``snakectl run FILE --out DIR`` through ``snakectl.cli.main`` in this process
+(:func:`hostile.cli`: the exit status, stdout and stderr a subprocess would give). Validation
+failures exit before any simulation, so only the positive control pays the Numba compile.
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ import json
 import math
 import re
 import subprocess
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,9 +25,6 @@ from snakectl.io.errors import ScenarioError
 from snakectl.io.loading import load_scenario
 
 import hostile
-
-#: Whole runs and subprocesses: minutes (``-m "not slow"`` skips them while working).
-pytestmark = pytest.mark.slow
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "snakectl" / "scenarios" / "paper_section5.yaml"
@@ -218,13 +215,8 @@ CASES = [
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "snakectl.cli", *args],
-        capture_output=True,
-        text=True,
-        cwd=REPO,
-        timeout=600,
-    )
+    """``snakectl ARGS`` from the repository's root, in this process."""
+    return hostile.cli(REPO, *args)
 
 
 def assert_bad_input(

@@ -114,7 +114,7 @@ def test_a_blend_longer_than_a_row_is_refused():
         load_scenario(PAPER, {"reference.blend_s": 4.5})  # the shortest row is 4 s
 
 
-@pytest.mark.slow
+@pytest.mark.full
 def test_blending_the_steps_lowers_the_paper_run_s_transients(tmp_path):
     """The paper's ||z|| peaks come from the jumps of eta_r and steps of v_r; blended over 1 s,
     the peak falls (measured 2.50 -> 1.07), g_r stays within 0.3 m of the paper's path, and the

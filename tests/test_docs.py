@@ -48,6 +48,7 @@ def _path(name: str) -> str:
     return f"{snakectl._PUBLIC[name]}.{name}"
 
 
+@pytest.mark.full
 def test_the_site_builds_with_strict_checks(site):
     proc, out = site
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -56,6 +57,7 @@ def test_the_site_builds_with_strict_checks(site):
         assert (out / page / "index.html").is_file() if page != "index" else (out / "index.html").is_file()
 
 
+@pytest.mark.full
 def test_the_api_reference_lists_every_exported_name(site):
     proc, out = site
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -124,6 +126,7 @@ def test_every_exported_name_has_a_numpydoc_docstring(name):
         assert "returns" in sections, f"{name}: a function that returns has a Returns section"
 
 
+@pytest.mark.full
 def test_the_quickstart_notebook_executes(tmp_path):
     import nbformat
     from nbclient import NotebookClient

@@ -146,6 +146,7 @@ def test_2000_random_steps_raise_no_mujoco_warning_and_no_nan():
     assert episodes > 1  # random joint rates of up to 40 rad/s tip the snake over
 
 
+@pytest.mark.full
 def test_gymnasium_check_env_and_an_rgb_array_frame(tmp_path):
     """Gymnasium's checker, rendering included, in a fresh interpreter: MuJoCo's OpenGL back end
     is chosen at its first import (EGL here, no display)."""
@@ -386,6 +387,7 @@ def test_load_refuses_what_it_cannot_run(scenario, overrides, key):
     assert scenario in str(info.value)
 
 
+@pytest.mark.full
 def test_the_episode_command(tmp_path):
     """``snakectl episode``: the TF law's episode completes (exit 0), a random one stops (exit 1,
     its folder and summary kept), a kinematic scenario is bad input (exit 2, nothing written)."""

@@ -58,7 +58,7 @@ def test_split_heads_keeps_v_r_of_every_instant():
     assert split_heads(table, 0.0) == [dict(r, dv_dt=r.get("dv_dt", [0.0, 0.0, 0.0])) for r in table]
 
 
-@pytest.mark.slow
+@pytest.mark.full
 def test_fastest_writes_a_schedule_that_holds_its_own_bounds(tmp_path: Path):
     """A short MuJoCo scenario whose second row starts with a step of v_r: the search picks a
     slow-down per row from the ladder, writes a scenario with them, and that scenario, run by
@@ -127,7 +127,7 @@ def test_each_row_s_trial_runs_through_the_blend_into_the_next_row(monkeypatch):
     assert ends == [5.5, 13.5, 21.5, 28.5, 37.5, 45.5, 51.5, 55.5, 60.0]
 
 
-@pytest.mark.slow
+@pytest.mark.full
 def test_ctrl_c_during_the_search_writes_nothing_and_says_so(tmp_path: Path):
     from hostile_cli import run_and_signal
 

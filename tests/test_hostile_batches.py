@@ -8,9 +8,6 @@ from pathlib import Path
 import pytest
 from hostile_cli import assert_bad_input, assert_consistent, assert_exit, cli, listing, scenario, tree
 
-#: Subprocesses: seconds each.
-pytestmark = pytest.mark.slow
-
 
 @pytest.mark.parametrize("out", [None, "batch"], ids=["runs_NAME", "out_NAME"])
 def test_two_files_with_one_name_are_refused(out: str | None, tmp_path: Path):

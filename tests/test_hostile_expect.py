@@ -16,8 +16,6 @@ from snakectl.io.schema import ExpectSpec
 
 from hostile import assert_refused, base, cli, write
 
-pytestmark = pytest.mark.slow
-
 
 def _with(*entries: dict, controller: dict | None = None) -> dict:
     data = base()

@@ -32,13 +32,11 @@ from hostile_cli import (
 
 from conftest import RERUN_ENV
 
-#: Subprocesses and whole runs: seconds each.
-pytestmark = pytest.mark.slow
-
 BASE_FILES = {"summary.json", "timeseries.npz", "recording.rrd"}
 FIGURES = {"fig2_z_norm.png", "fig3_paths.png", "fig4_shape.png"}
 
 
+@pytest.mark.full  # two runs that draw their figures: about 2 s
 def test_rerun_removes_the_earlier_runs_files_and_keeps_the_users(tmp_path: Path):
     """A run with figures, then one without into the same folder: the old figures go, the
     user's note stays."""
@@ -162,6 +160,7 @@ def _fill(disk: Path) -> None:
             pass
 
 
+@pytest.mark.full  # a process of its own, paused with SIGSTOP while its disk fills: seconds
 @pytest.mark.parametrize(("figures", "phase"), [(False, "recording"), (True, "figures")])
 def test_a_full_disk_is_told_and_leaves_no_partial_result(figures: bool, phase: str, small_disk, tmp_path):
     """The run fits when it starts; when it announces ``phase``, it is paused, the disk is filled

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -16,22 +15,13 @@ from snakectl.io.loading import load_scenario
 from snakectl.io.run import simulate_scenario
 from snakectl.sim.record import CHUNK
 
-from conftest import RERUN_ENV
-
-pytestmark = pytest.mark.slow
-
 
 def _cli_env(tmp, env, *args):
-    return subprocess.run(
-        [sys.executable, "-m", "snakectl.cli", *args],
-        capture_output=True,
-        text=True,
-        cwd=tmp,
-        env={**RERUN_ENV, **env},
-        timeout=300,
-    )
+    """The CLI in this process, with the variables ``env`` set for the call."""
+    return cli(tmp, *args, env=env)
 
 
+@pytest.mark.full  # 200 s of simulated time: about 2 s
 def test_a_long_run_keeps_only_its_recorded_samples():
     """200 s at 1 kHz recorded at 10 Hz: the loop hands out chunks of at most CHUNK instants and
     keeps 1 in 100 samples (and the last); the metrics still see every instant."""

@@ -11,8 +11,6 @@ import pytest
 
 from hostile import assert_honest_end, assert_refused, base, cli, mujoco_base, set_key, write
 
-pytestmark = pytest.mark.slow
-
 
 def _row(k: int, key: str, value) -> dict:
     data = base()

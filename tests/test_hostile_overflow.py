@@ -10,9 +10,10 @@ import textwrap
 
 import pytest
 import yaml
-from hostile_cli import assert_consistent, assert_exit, cli
+from hostile_cli import assert_consistent, assert_exit, cli_subprocess
 
-pytestmark = pytest.mark.slow
+#: Each case loads its --plugin into the registry: a process of its own (whole runs: seconds).
+pytestmark = pytest.mark.full
 
 PLUGIN = textwrap.dedent(
     '''
@@ -86,7 +87,7 @@ def _scenario(tmp, value, plant="kinematic"):
 )
 def test_a_command_that_blows_up_ends_the_run_honestly(tmp_path, value, plant):
     path = _scenario(tmp_path, value, plant)
-    proc = cli(tmp_path, "run", str(path), "--plugin", "bad_plugin.py", "--out", "o")
+    proc = cli_subprocess(tmp_path, "run", str(path), "--plugin", "bad_plugin.py", "--out", "o")
     assert_exit(proc, 1)
     s = assert_consistent(tmp_path / "o")
     assert s is not None and s["completed"] is False
@@ -106,7 +107,7 @@ def test_the_summary_of_a_blown_up_run_says_null_where_a_number_is_undefined(tmp
     """Every sample after t_bad is NaN: the command maximum over the finite ones is a number, and
     nothing in the summary is a NaN token."""
     path = _scenario(tmp_path, "nan")
-    proc = cli(tmp_path, "run", str(path), "--plugin", "bad_plugin.py", "--out", "o")
+    proc = cli_subprocess(tmp_path, "run", str(path), "--plugin", "bad_plugin.py", "--out", "o")
     assert_exit(proc, 1)
     s = _strict((tmp_path / "o" / "summary.json").read_text())
     assert s["metrics"]["phi_dot_abs_max_rad_s"] == pytest.approx(0.1)

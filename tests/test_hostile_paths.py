@@ -14,9 +14,6 @@ from pathlib import Path
 import pytest
 from hostile_cli import assert_bad_input, assert_consistent, assert_exit, cli, scenario, summary, tree
 
-#: Subprocesses: seconds each.
-pytestmark = pytest.mark.slow
-
 BAD_NAMES = {
     "parent_escape": "../../x",
     "absolute": "/tmp/snakectl_hostile_abs",

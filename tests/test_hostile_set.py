@@ -12,8 +12,6 @@ import pytest
 
 from hostile import assert_honest_end, assert_refused, base, cli, write
 
-pytestmark = pytest.mark.slow
-
 REFUSED = [
     # (id, --set items, key, further words)
     ("duration_true", ["duration=true"], "duration", ("--set duration=true", "boolean")),

@@ -15,8 +15,6 @@ from snakectl.cli import MAX_TF_EVALUATIONS, MAX_TF_GRID, MAX_TF_TIMES
 
 from hostile import assert_refused, base, cli, write
 
-pytestmark = pytest.mark.slow
-
 SMALL = ("--n-theta", "4", "--n-rot", "16")
 
 CASES = [

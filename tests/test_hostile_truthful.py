@@ -9,8 +9,6 @@ import pytest
 import yaml
 from hostile_cli import PAPER, PAPER_MUJOCO, assert_consistent, assert_exit, cli, scenario
 
-pytestmark = pytest.mark.slow
-
 
 def _skidding(tmp, mu: float):
     """A turn in place on the MuJoCo plant at the paper's speed: the wheels skid."""

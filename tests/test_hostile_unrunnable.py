@@ -15,8 +15,6 @@ from snakectl.plants.mujoco.spec import MAX_PHYSICS_STEPS, MAX_SUBSTEPS
 
 from hostile import assert_honest_end, assert_refused, base, cli, mujoco_base, set_key, write
 
-pytestmark = pytest.mark.slow
-
 
 def _long(data: dict, duration: float) -> dict:
     """Stretch the run (and its last table row) to duration s."""

@@ -13,8 +13,6 @@ from snakectl.io.loading import MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES
 
 from hostile import assert_refused, base, cli, write
 
-pytestmark = pytest.mark.slow
-
 
 def _text(**raw: str) -> str:
     """The base as YAML, with each key of raw replaced by raw YAML text (written verbatim)."""

@@ -150,16 +150,28 @@ def test_the_private_check_reports_a_private_import(line):
     assert len(private_imports(sources)) == 1, private_imports(sources)
 
 
-def test_compiled_kernels_live_in_the_layers_that_name_the_cache():
-    """The numba cache is named after the sources of KERNEL_LAYERS only: a kernel anywhere else
-    could run stale compiled code after an edit."""
-    from snakectl.lie.jit import KERNEL_LAYERS
+def test_the_cache_key_sees_every_module_that_uses_numba():
+    """The numba cache is named after the sources of the modules the parse in snakectl.lie.sources
+    finds defining kernels, and of those they import: a module that uses numba or the package's
+    decorators without the parse noticing could run stale compiled code after an edit."""
+    from snakectl.lie.sources import kernel_modules
 
-    outside = [
+    seen = kernel_modules()
+    users = [
         mod
         for mod, source in SOURCES.items()
-        if layer_of(mod) not in KERNEL_LAYERS
-        and mod != FRONT
-        and ("snakectl.lie.jit" in source or "import numba" in source or "from numba" in source)
+        if any(w in source for w in ("snakectl.lie.jit", "import numba", "from numba", "lie import jit"))
     ]
-    assert outside == []
+    assert [m for m in users if m not in seen] == []
+    # the decorators' own users are found as defining kernels, not only through their imports
+    decorated = [m for m, s in SOURCES.items() if "@jit" in s or "@numba." in s or "= numba.njit" in s]
+    assert decorated and [m for m in decorated if not seen.get(m)] == []
+
+
+def test_the_layers_above_the_simulation_name_no_compiled_code():
+    """Editing the analysis, the I/O, the studies or the command line recompiles nothing: no module
+    of theirs is among those that name the numba cache."""
+    from snakectl.lie.sources import kernel_modules
+
+    high = [m for m in kernel_modules() if LAYERS.get(layer_of(m), 99) > LAYERS["sim"]]
+    assert high == []

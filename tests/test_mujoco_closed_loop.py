@@ -15,7 +15,7 @@ from snakectl.plants import KinematicPlant
 from snakectl.sim.zoh import run_zoh
 
 #: Whole runs and subprocesses: minutes (``-m "not slow"`` skips them while working).
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.full
 
 ROOT = Path(__file__).resolve().parents[1]
 SLOW = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_slow.yaml"

@@ -408,7 +408,7 @@ def test_the_snake_holds_still_on_a_modest_slope_with_the_joint_hold():
     assert _speed(loose) > 50 * settled
 
 
-@pytest.mark.slow
+@pytest.mark.full
 def test_a_slope_steeper_than_the_friction_allows_is_refused(tmp_path):
     # atan(0.5) = 26.6 degrees < 30
     res = _validate(tmp_path, "plant.friction=0.5", "perturbations.floor.slope_deg=30")
@@ -637,7 +637,7 @@ def _pushed_scenario(push: dict | None, **extra):
     return load_scenario(PAPER_SLOW, overrides)
 
 
-@pytest.mark.slow
+@pytest.mark.full
 def test_compiled_and_python_loops_apply_a_push_at_the_same_steps():
     """As tests/test_mujoco_loop.py, with a push whose window holds the slip log's first block
     boundary (8192 rows at every physics step: t = 8.191 s), so that a chunk returns inside it."""
@@ -720,7 +720,7 @@ def test_a_push_moves_the_snake_along_its_direction():
     assert 0.0 < weak[1] and np.abs(weak[:2]).max() < 0.01 * up[1]  # measured 0.3 mm
 
 
-@pytest.mark.slow
+@pytest.mark.full
 def test_validate_refuses_pushes_that_cannot_act(tmp_path):
     res = _validate(tmp_path, "perturbations.pushes=[{t_s: 10, force_n: 20, body: wheel_mid_left}]")
     text = res.stdout + res.stderr
@@ -749,7 +749,7 @@ def test_validate_refuses_pushes_that_cannot_act(tmp_path):
 # -- 8. recovery in closed loop ---------------------------------------------------------------
 
 
-@pytest.mark.slow
+@pytest.mark.full
 def test_a_pushed_closed_loop_run_recovers(tmp_path, capsys):
     """straight_line up to 192 s (the cruise at 0.025 m/s starts at 160 s), pushed sideways at
     170 s with 30 N for 0.2 s."""

@@ -25,7 +25,7 @@ from snakectl.io.run import run_scenario
 
 from conftest import RERUN, RERUN_ENV, ROOT
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.full
 
 MUJOCO = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco.yaml"
 KINEMATIC = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"

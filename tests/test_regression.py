@@ -1,7 +1,9 @@
-"""Every shipped scenario meets its own expect: bounds, gives the numbers recorded before the
-package was last restructured, and writes a valid, readable recording."""
+"""Every shipped scenario meets its own expect: bounds (over its replicates where it has them),
+gives the numbers recorded before the package was last restructured (where the CPU model and the
+builds are those of the record), and writes a valid, readable recording."""
 
 import json
+import platform
 import signal
 import subprocess
 import sys
@@ -12,10 +14,12 @@ import numpy as np
 import pytest
 import rerun.chunk as rrc
 
+import snakectl
 from snakectl.analysis.checks import check_expectations
 from snakectl.io.loading import load_scenario
 from snakectl.io.run import run_scenario
 
+from baseline import builds
 from conftest import RERUN, RERUN_ENV, ROOT, SCENARIOS
 
 ENV = RERUN_ENV
@@ -30,15 +34,34 @@ ENV = RERUN_ENV
 #: paper_section5_mujoco_fast added with the per-row time scale (every earlier number unchanged),
 #: and recorded again when it became the schedule with blends and ramps of the clock (a per-row
 #: time scale now reads the unscaled reference through the run's clock; every other number
-#: unchanged).
+#: unchanged); recorded again with the pinned builds of constraints.txt (MuJoCo 4.2.0, numba
+#: 0.68.1, numpy 2.4.6), which the record now names: every number of every scenario unchanged
+#: but robust_terrain's (MuJoCo 4.2 settles the rigid snake on the height field otherwise), and
+#: the physics runs' metrics.slip gaining its non_slip verdict.
 _RECORD = json.loads((Path(__file__).with_name("data") / "scenario_metrics.json").read_text())
 BASELINE = _RECORD["scenarios"]
-#: numba compiles the kernels for the host CPU (its vector width and FMA decide the last bits), so
-#: the numbers are bit for bit those of the CPU model they were recorded on: on another, the
-#: comparison is skipped (the expect: bounds still hold the results).
-RECORDED_CPU = _RECORD["recorded_on"]["cpu"]
-HOST_CPU = llvm.get_host_cpu_name()
+#: numba compiles the kernels for the host CPU (its vector width and FMA decide the last bits), and
+#: MuJoCo, numba and numpy change last bits between releases (MuJoCo 4.2 moved the rough-floor run
+#: of 4.1), so the numbers are bit for bit those of the CPU model and the builds they were recorded
+#: with (``constraints.txt`` installs those builds): elsewhere the comparison is skipped and says
+#: what differs (the expect: bounds still hold the results).
+RECORDED_ON = _RECORD["recorded_on"]
 BASELINE_KEYS = ("completed", "stop_reason", "duration_s", "initial", "metrics", "transversality_along_run")
+
+
+def host() -> dict:
+    """This machine as the record describes its own: CPU model and the builds that set the numbers."""
+    return {"machine": platform.machine(), "cpu": llvm.get_host_cpu_name(), "builds": builds()}
+
+
+def baseline_mismatch() -> str | None:
+    """What differs between this machine and the record's (None: the baseline is a real check)."""
+    here = host()
+    diff = [f"cpu {RECORDED_ON['cpu']} -> {here['cpu']}"] if here["cpu"] != RECORDED_ON["cpu"] else []
+    for name, version in RECORDED_ON["builds"].items():
+        if here["builds"].get(name) != version:
+            diff.append(f"{name} {version} -> {here['builds'].get(name)}")
+    return "; ".join(diff) or None
 
 
 def verify(rrd: Path) -> None:
@@ -71,20 +94,37 @@ def test_every_shipped_scenario_has_a_baseline():
     assert sorted(BASELINE) == sorted(p.stem for p in SCENARIOS)
 
 
-@pytest.mark.slow
+@pytest.mark.full
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
 def test_scenario_meets_its_expectations_and_its_baseline(path, tmp_path):
     scen = load_scenario(path, {"outputs.figures": False})
     assert scen.spec.expect, f"{path.name} declares no expect: bounds"
-    outcome = run_scenario(scen, tmp_path / "run")
-    bad = check_expectations(outcome.summary, scen.spec.expect)
-    assert not bad, "\n".join(f"{v.where} {v.message}" for v in bad)
-    verify(tmp_path / "run" / "recording.rrd")
-    if HOST_CPU != RECORDED_CPU:
-        pytest.skip(f"baseline recorded on {RECORDED_CPU}, this CPU is {HOST_CPU}: bounds checked only")
-    now = json.loads(json.dumps({k: outcome.summary[k] for k in BASELINE_KEYS}))
+    if scen.spec.replicates > 1:  # bounds on statistics over the seeds: snakectl check's own path
+        result = snakectl.check(scen, tmp_path / "replicates", workers=2)
+        assert result.status == "completed", result
+        assert not result.violations, "\n".join(f"{v.where} {v.message}" for v in result.violations)
+        assert len(result.summaries) == scen.spec.replicates >= 8, "a spread needs 8 replicates or more"
+        summary = result.summaries[0]  # the scenario's own seed: what `snakectl run` gives
+        assert summary is not None and summary["seed"] == scen.spec.seed
+        for rrd in (tmp_path / "replicates" / "points").glob("*/recording.rrd"):  # those that stopped
+            verify(rrd)
+    else:
+        summary = run_scenario(scen, tmp_path / "run").summary
+        bad = check_expectations(summary, scen.spec.expect)
+        assert not bad, "\n".join(f"{v.where} {v.message}" for v in bad)
+        verify(tmp_path / "run" / "recording.rrd")
+    mismatch = baseline_mismatch()
+    if mismatch:
+        pytest.skip(f"baseline not compared (recorded elsewhere: {mismatch}): bounds checked only")
+    now = json.loads(json.dumps({k: summary[k] for k in BASELINE_KEYS}))
     diff = _diff(BASELINE[scen.spec.name], now)
     assert diff is None, f"{path.name} no longer gives its baseline numbers: {diff}"
+
+
+def test_the_record_names_the_builds_its_numbers_depend_on():
+    assert set(RECORDED_ON) == {"machine", "cpu", "builds"}
+    assert set(RECORDED_ON["builds"]) == set(builds())
+    assert all(RECORDED_ON["builds"].values())
 
 
 def test_the_baseline_comparison_sees_a_change_in_the_last_digit():
@@ -125,7 +165,7 @@ def test_recording_reads_back_the_logged_z_norm(tmp_path):
     np.testing.assert_allclose(t_ns.astype("int64") / 1e9, ts["t"], atol=1e-9)
 
 
-@pytest.mark.slow
+@pytest.mark.full
 def test_sigint_midway_keeps_a_valid_recording_and_says_so(tmp_path):
     """Ctrl-C once the run reports progress: the folder says where it stopped, with a valid
     recording. The test waits for the run's own progress line, not for a guessed time."""

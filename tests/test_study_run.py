@@ -23,7 +23,7 @@ from snakectl.study.sweep import sweep
 
 from conftest import RERUN_ENV, ROOT
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.full
 
 PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
 #: Columns that measure the machine (wall time, start time, ids), not the point.

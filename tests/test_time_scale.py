@@ -104,6 +104,7 @@ def _x_against_unscaled(schedule_gains: bool, ramp: float = 0.0) -> float:
     return float(np.abs(x - a.g[inside, 0]).max())
 
 
+@pytest.mark.full
 def test_per_row_closed_loop_is_the_unscaled_one_on_the_stretched_clock():
     """With the gains rescaled where s changes (k / s on each row), the continuous closed loop on
     the stretched clock is the unscaled one: they agree to the RK4 error. Left at the first

@@ -115,6 +115,7 @@ SLIP_KEYS = (
     "body_velocity_error_rms",
     "replay_drift",
     "actuators",
+    "non_slip",
 )
 
 

@@ -332,6 +332,33 @@ def window_slip(log, layout, wheel_radius, wheel_static_load, mu, rows) -> list[
     return out
 
 
+#: The non-slip criterion of a physics run: the kinematic model's rolling-without-slipping holds
+#: when the worst wheel's lateral slip RMS stays under this share of the speed (%) and no wheel
+#: lifts off at any physics step (the criterion of ``snakectl fastest`` and the studies).
+NON_SLIP_LATERAL_RMS_PCT = 0.5
+
+
+def non_slip_verdict(summary: dict) -> dict:
+    """Whether a physics run's ``metrics.slip`` meets :data:`NON_SLIP_LATERAL_RMS_PCT` with no lift-off.
+
+    Parameters
+    ----------
+    summary : dict
+        The ``metrics.slip`` block (``worst_wheel_lateral_rms_pct`` in % of speed,
+        ``liftoff_fraction_max`` the largest share of steps a wheel spent off the floor).
+
+    Returns
+    -------
+    dict
+        ``holds`` (bool; None when the run had no motion to measure slip against),
+        ``lateral_rms_pct_bound`` (%), ``liftoff_fraction_bound``.
+    """
+    lat, lift = summary.get("worst_wheel_lateral_rms_pct"), summary.get("liftoff_fraction_max")
+    known = lat is not None and np.isfinite(lat) and lift is not None
+    holds = bool(lat < NON_SLIP_LATERAL_RMS_PCT and lift == 0.0) if known else None
+    return {"holds": holds, "lateral_rms_pct_bound": NON_SLIP_LATERAL_RMS_PCT, "liftoff_fraction_bound": 0.0}
+
+
 def physics_validation(plant, command_stats: dict, duration_s: float, record_rate_hz: float, rows=()):
     """The ``metrics.slip`` block of a physics run and the slip columns of its time series.
 
@@ -374,6 +401,7 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
     for w, frac in zip(summary["wheels"], lifted, strict=True):
         summary["wheels"][w]["liftoff_fraction_every_step"] = float(frac)
     summary["liftoff_fraction_max"] = max(summary["liftoff_fraction_max"], float(lifted.max()))
+    summary["non_slip"] = non_slip_verdict(summary)
     summary["windows"] = window_slip(log, plant.layout, spec.wheel_radius, plant.weight_n / 6.0, mu, rows)
     force = log[:, plant.layout.columns["act_force"]]
     summary["actuators"] = {
@@ -409,8 +437,10 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
 
 
 __all__ = [
+    "NON_SLIP_LATERAL_RMS_PCT",
     "SEGMENT_ORDER",
     "WHEEL_ORDER",
+    "non_slip_verdict",
     "physics_validation",
     "replay",
     "slip_series",

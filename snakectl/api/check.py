@@ -2,21 +2,20 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
-from snakectl.analysis.checks import Statistic, Violation, check_expectations
+from snakectl.analysis.checks import check_expectations
 from snakectl.api.run import RUNS, run
 from snakectl.api.scenario import load_scenario
 from snakectl.api.study import Study, check_executor, executor_for
 from snakectl.io.errors import ScenarioError
 from snakectl.io.scenario import Scenario
-from snakectl.study.replicates import run_replicates, study_name
+from snakectl.study.replicates import Verdict, check_folder, run_replicates, study_name
 
 
-@dataclass
-class Check:
-    """A scenario's verdict against its bounds.
+class Check(Verdict):
+    """A scenario's verdict against its bounds, over one run or its replicates, with the study of
+    its replicates (:attr:`study`) and :attr:`holds`.
 
     Attributes
     ----------
@@ -33,28 +32,14 @@ class Check:
     folder : Path
         The run folder, or the replicates' study folder (``check.json`` holds the verdict).
     status : str
-        ``completed`` when every run ended (whatever its result), else how the check was stopped.
+        ``completed`` when every run ended (whatever its result), else how the check was stopped
+        (``interrupted``, ``terminated``, ``incomplete``).
     signum : int or None
         The signal that stopped the replicates.
     stop_reasons : list of str or None
         Why each run that did not complete stopped (``tipped_over``, ``bad_input`` for a seed whose
         draw the scenario refuses, ...), None for one that completed.
     """
-
-    scenario: str
-    seeds: list[int]
-    summaries: list[dict | None]
-    violations: list[Violation]
-    statistics: list[Statistic]
-    folder: Path
-    status: str = "completed"
-    signum: int | None = None
-    stop_reasons: list[str | None] = field(default_factory=list)
-
-    @property
-    def holds(self) -> bool:
-        """Every run ended and every bound held."""
-        return self.status == "completed" and not self.violations
 
     @property
     def study(self) -> Study | None:
@@ -97,36 +82,22 @@ def check(scenario, out=None, workers=None, scheduler=None, *, security=None, on
     Raises
     ------
     ScenarioError
-        A scenario, folder or executor setting that cannot be used.
+        A scenario, folder or executor setting that cannot be used, or replicates of a scenario
+        that draws nothing from its seed.
     """
     scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if out is not None and not str(out).strip():
         raise ScenarioError("out", None, "the output folder is empty.", "give a folder path.")
+    workers = check_executor(workers, scheduler, security)
     if scen.spec.replicates == 1:
-        if workers is not None or scheduler is not None:
-            check_executor(workers, scheduler, security)
         r = run(scen, out, on_interrupt="return")
         bad = check_expectations(r.summary, scen.spec.expect)
         reason = None if r.summary["completed"] else r.summary["stop_reason"]
         return Check(scen.spec.name, [scen.spec.seed], [r.summary], bad, [], r.folder, stop_reasons=[reason])
-    workers = check_executor(workers, scheduler, security)
     folder = RUNS / study_name(scen) if out is None else Path(out)
+    check_folder(folder, scen)  # before a worker starts
     executor = executor_for(workers, scheduler, security, folder)
-    outcome = run_replicates(scen, folder, executor, on_row=on_row)
-    return Check(
-        scen.spec.name,
-        outcome.seeds,
-        outcome.summaries,
-        outcome.violations,
-        outcome.statistics,
-        outcome.folder,
-        outcome.status,
-        outcome.signum,
-        [
-            None if s is not None and s.get("completed") is True else why
-            for s, why in zip(outcome.summaries, outcome.reasons, strict=True)
-        ],
-    )
+    return run_replicates(scen, folder, executor, on_row=on_row, result=Check)
 
 
 __all__ = ["Check", "check"]

@@ -680,15 +680,6 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
         if found is not None:
             sub, problem, fix = found
             raise ScenarioError(path, f"expect[{i}]" + (f".{sub}" if sub else ""), problem, fix)
-    if spec.replicates > 1 and not spec.perturbations.draws_from_seed():
-        raise ScenarioError(
-            path,
-            "replicates",
-            f"the {spec.replicates} replicates would differ only in their seed, and this scenario draws "
-            "nothing from it (no sensor noise, wheel-friction range or rough floor under perturbations): "
-            "every replicate would be the same run.",
-            "set replicates: 1, or add the random perturbation whose spread the bounds should cover.",
-        )
     if spec.control_mode == "continuous":
         plant_ok = getattr(type(spec.plant), "supports_continuous", False)
         ctrl_ok = plant_ok and controller.continuous() is not None

@@ -468,6 +468,22 @@ class _Phase:
         self.now = name
         if self._on_phase is not None:
             self._on_phase(name)
+        if os.environ.get(_HOLD_ENV) == name:
+            _hold()
+
+
+#: A hook for the tests (tests/test_hostile_signals.py), harmless when unset: a run waits up to a
+#: minute in the phase this variable names, right after announcing it, so that a signal a test
+#: sends on the announcement lands in that phase however loaded the machine is.
+_HOLD_ENV = "SNAKECTL_TEST_HOLD_PHASE"
+
+
+def _hold(seconds: float = 60.0) -> None:
+    """Sleep in short steps; a signal interrupts the sleep, and its handler's exception (a stop
+    signal's :class:`~snakectl.core.signals.Signalled`) ends the wait, as it would the phase's work."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        time.sleep(0.05)
 
 
 def _signal_since(n0: int) -> int | None:

@@ -157,9 +157,10 @@ class _ScenarioFields(Spec):
     `perturbations` (each from its own stream of the seed); the same seed gives the same run."""
     replicates: Annotated[int, Field(ge=1, le=1000)] = 1
     """How many runs ``snakectl check`` and the regression tests hold the ``expect:`` bounds over: the
-    seeds ``seed``, ``seed + 1``, ..., every other key alike (``snakectl run`` runs ``seed`` alone). Each
-    bound's ``stat`` says which statistic of the replicates it bounds. For figures that spread with the
-    draws of ``perturbations`` (a terrain, sensor noise): a bound on one draw is a bound on luck.
+    seeds ``seed``, ``seed + 1``, ..., every other key alike (``snakectl run`` and a study's points run
+    ``seed`` alone). Each bound's ``stat`` says which statistic of the replicates it bounds. For figures
+    that spread with the draws of ``perturbations`` (a terrain, sensor noise): a bound on one draw is a
+    bound on luck; a check refuses replicates of a scenario that draws nothing from its seed.
     """
     time_scale: _Scale | Annotated[list[_Scale], Field(min_length=1)] = 1.0
     """Slow the scenario by s (1 <= s <= 1000) along the same path: duration and row times x s,

@@ -7,30 +7,104 @@ Set ``NUMBA_DISABLE_JIT=1`` to run the kernels as plain Python: they are written
 modes give the same numbers.
 
 numba invalidates a cached kernel only when *its own* source file changes, not when a kernel
-it calls (in another module) does, so a stale cache could run old code. The cache therefore
-lives in a folder named after a hash of the sources of every layer that may hold a kernel
-(:data:`KERNEL_LAYERS`; ``tests/test_layers.py`` checks that no other does), so that editing the
-analysis, the I/O or the command line does not recompile anything:
-``$XDG_CACHE_HOME/snakectl/numba-<hash>``, unless ``NUMBA_CACHE_DIR`` is set.
+it calls, or a constant it froze, in another module does, so a stale cache could run old code.
+The cache therefore lives in a folder named after a digest of the sources of every module that
+defines a kernel and of every package module those import, transitively
+(:func:`snakectl.lie.sources.kernel_source_hash`, found by parsing the sources;
+``tests/test_layers.py`` checks that the parse sees every module that uses numba):
+``$XDG_CACHE_HOME/snakectl/numba-<hash>``. Editing a module no kernel module imports (a new
+pure-Python controller, the analysis, the I/O, the command line) recompiles nothing. Each edit of
+a kernel's sources makes a new folder, so at import the folders beyond the :data:`KEEP_CACHES`
+most recently used, and unused for :data:`CACHE_GRACE`, are removed (:func:`prune_caches`).
+``NUMBA_CACHE_DIR``, when set, is used as it is, and nothing is removed.
 """
 
 from __future__ import annotations
 
 import os
+import re
+import shutil
+import time
 from pathlib import Path
 
 import numba
 
-from snakectl.lie.sources import KERNEL_LAYERS, source_hash
+from snakectl.lie.sources import kernel_source_hash, user_cache_dir
+
+#: How many ``numba-<hash>`` folders (the current one included) the package keeps.
+KEEP_CACHES = 3
+#: Seconds since its last use within which a folder is kept whatever its rank: another process
+#: (a sweep's workers, another checkout's run) may still be compiling into it.
+CACHE_GRACE = 3600.0
+#: The names of the folders the package makes, and the only ones :func:`prune_caches` removes.
+_CACHE_NAME = re.compile(r"numba-[0-9a-f]+")
 
 
-def _cache_dir() -> str:
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return str(Path(base) / "snakectl" / f"numba-{source_hash()}")
+def prune_caches(current: Path, keep: int = KEEP_CACHES, grace: float = CACHE_GRACE) -> list[Path]:
+    """Remove the ``numba-<hex>`` folders beside ``current`` but the ``keep`` most recently used
+    and those used within the last ``grace`` seconds.
+
+    ``current`` is marked as used (its modification time set to now) and always kept. Only
+    directories (not symbolic links) named ``numba-<hex digits>`` in ``current``'s parent are
+    considered; anything else there is left alone. Never raises: a folder another process is
+    removing, or still reading (numba recompiles a kernel whose cache files vanished), or one
+    this user may not remove is skipped.
+
+    Parameters
+    ----------
+    current : Path
+        The cache folder this process uses (``<cache>/snakectl/numba-<hash>``); created if missing.
+    keep : int
+        How many folders to keep, ``current`` included (at least 1).
+    grace : float
+        Seconds: a folder used (modified) more recently than this is kept as well.
+
+    Returns
+    -------
+    list of Path
+        The folders removed, the least recently used last.
+    """
+    removed: list[Path] = []
+    try:
+        current.mkdir(parents=True, exist_ok=True)
+        os.utime(current)  # used now: it counts among the newest
+        others = []
+        with os.scandir(current.parent) as it:
+            for e in it:
+                try:
+                    if (
+                        e.name != current.name
+                        and _CACHE_NAME.fullmatch(e.name)
+                        and e.is_dir(follow_symlinks=False)
+                    ):
+                        others.append((e.stat(follow_symlinks=False).st_mtime, e.name))
+                except OSError:  # vanished meanwhile
+                    continue
+    except OSError:
+        return removed
+    others.sort(reverse=True)
+    cutoff = time.time() - grace
+    for mtime, name in others[max(keep - 1, 0) :]:
+        if mtime > cutoff:
+            continue
+        path = current.parent / name
+        try:
+            shutil.rmtree(path)
+        except OSError:
+            # removed by another process meanwhile, or not ours to remove: a folder left (or left
+            # in part) is only a cache, and a failed import would be worse
+            continue
+        removed.append(path)
+    return removed
+
+
+def _cache_dir() -> Path:
+    return user_cache_dir() / f"numba-{kernel_source_hash()}"
 
 
 if not numba.config.CACHE_DIR:
-    numba.config.CACHE_DIR = _cache_dir()
+    numba.config.CACHE_DIR = str(_cache_dir())
+    prune_caches(Path(numba.config.CACHE_DIR))
 
 #: Decorator for the package's kernels: nopython, cached, no fast-math (results must match
 #: plain IEEE arithmetic so that runs are reproducible across machines).
@@ -53,4 +127,4 @@ def jit_signature(signature):
     return numba.njit(signature, cache=True, nogil=True, fastmath=False, error_model="numpy")
 
 
-__all__ = ["KERNEL_LAYERS", "jit", "jit_inline", "jit_signature"]
+__all__ = ["CACHE_GRACE", "KEEP_CACHES", "jit", "jit_inline", "jit_signature", "prune_caches"]

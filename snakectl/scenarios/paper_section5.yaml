@@ -39,6 +39,9 @@ outputs:
 # Regression bounds: what the paper claims (no singular shape; exponential convergence at k_g
 # where eta_r is constant; ||z|| bounded but not vanishing while eta_r varies; z continuous
 # except where eta_r jumps) and what was measured (docs/paper.md), with about 10 % of margin.
+# The bounded figures' spread (scripts/measure_spread.py): none over seeds 0 to 7 (the scenario
+# draws nothing from its seed); numba, numpy and libm compiled for a generic x86-64 (no FMA, no
+# AVX2) within 2.3e-5 relative of znver3: one run stands for every machine.
 expect:
   - {metric: completed, equals: true}
   - {metric: phi_abs_max_rad, max: 2.9416, note: "pi - 0.2; measured 2.745"}

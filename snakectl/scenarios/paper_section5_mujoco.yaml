@@ -36,7 +36,12 @@ outputs:
   record_rate_hz: 100.0
 # Regression bounds: at its own speed the paper's scenario does not satisfy the non-slip
 # assumption in MuJoCo; the run must say so (it stops, and it reports the slip).
+# The run is chaotic once the wheels skid: seeds 0 to 7 identical (it draws nothing from its
+# seed), MuJoCo 4.1.0 and 4.2.0 bit-identical, but numba, numpy and libm compiled for a
+# generic x86-64 move the stop from t = 6.818 to 6.836 s and the worst wheel's lateral slip
+# from 365 % to 338 % of speed. The bounds say what every build shows, 30 times short of it:
+# the run stops, skidding, with wheels in the air.
 expect:
   - {metric: completed, equals: false, note: "stops at about 7 s: skidding, then a near-singular shape"}
-  - {metric: slip.worst_wheel_lateral_rms_pct, min: 10.0, note: "measured 365 %"}
-  - {metric: slip.liftoff_fraction_max, min: 0.01, note: "measured 0.26"}
+  - {metric: slip.worst_wheel_lateral_rms_pct, min: 10.0, note: "365 % (338 % with generic code)"}
+  - {metric: slip.liftoff_fraction_max, min: 0.01, note: "0.253 (0.255 with generic code)"}

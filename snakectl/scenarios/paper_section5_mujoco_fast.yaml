@@ -82,6 +82,10 @@ outputs:
 # Regression bounds: the criteria of the search; the path of g_r against the paper's; the tracking
 # window by window within 25 % of the kinematic plant under the same schedule
 # (snakectl run paper_section5_mujoco_fast --plant kinematic).
+# The bounded figures' spread (scripts/measure_spread.py): none over seeds 0 to 7 (the scenario
+# draws nothing from its seed); MuJoCo 4.1.0 and 4.2.0 bit-identical; numba, numpy and libm
+# compiled for a generic x86-64 (no FMA, no AVX2) within 1.4e-7 relative of znver3: one run stands
+# for every machine.
 expect:
   - {metric: completed, equals: true}
   - {metric: duration_s, max: 679.428572, note: "simulated time; 1920 s at the uniform s = 32"}

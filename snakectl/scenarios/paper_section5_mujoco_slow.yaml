@@ -39,6 +39,10 @@ outputs:
   record_rate_hz: 10.0
 # Regression bounds: the non-slip regime (measured 0.050 % and no lift-off; docs/physics.md) and the
 # tracking of the kinematic plant, with about 10 % of margin on the measured figures.
+# The bounded figures' spread (scripts/measure_spread.py): none over seeds 0 to 7 (the scenario
+# draws nothing from its seed); MuJoCo 4.1.0 and 4.2.0 bit-identical; numba, numpy and libm
+# compiled for a generic x86-64 (no FMA, no AVX2) within 8.5e-9 relative of znver3: one run stands
+# for every machine.
 expect:
   - {metric: completed, equals: true}
   - {metric: slip.worst_wheel_lateral_rms_pct, max: 0.5, note: "the criterion for s; measured 0.050"}

@@ -38,6 +38,9 @@ outputs:
   record_rate_hz: 100.0
   figures: true
 # Regression bounds: measured, about 10 % of margin; the applied rates are held to the limits.
+# The bounded figures' spread (scripts/measure_spread.py): none over seeds 0 to 7 (the scenario
+# draws nothing from its seed); numba, numpy and libm compiled for a generic x86-64 (no FMA, no
+# AVX2) within 2.3e-10 relative of znver3: one run stands for every machine.
 expect:
   - {metric: completed, equals: true}
   - {metric: z_norm_max, max: 0.34, note: "measured 0.308 (0.234 unperturbed)"}

@@ -38,6 +38,9 @@ outputs:
   figures: true
 # Regression bounds: measured, about 10 % of margin. Against the controller agreeing (0.7 m):
 # max ||z|| 0.094 -> 0.413, position error 0.533 -> 0.966 m.
+# The bounded figures' spread (scripts/measure_spread.py): none over seeds 0 to 7 (the scenario
+# draws nothing from its seed); numba, numpy and libm compiled for a generic x86-64 (no FMA, no
+# AVX2) within 1.3e-9 relative of znver3: one run stands for every machine.
 expect:
   - {metric: completed, equals: true}
   - {metric: z_norm_max, max: 0.46, note: "measured 0.413"}

@@ -9,6 +9,7 @@ name: robust_noise
 description: >
   Paper's reference (t < 44 s), 1 kHz digital TF law, noisy and biased sensors, 12-bit encoders.
 duration: 44.0
+replicates: 8               # check holds every bound over the noise of seeds 0 to 7
 control_rate_hz: 1000.0
 control_mode: zoh           # perturbations act between the plant and a digital controller
 seed: 0
@@ -41,9 +42,12 @@ perturbations:
 outputs:
   record_rate_hz: 100.0
   figures: true
-# Regression bounds: measured (seed 0), about 10 % of margin.
+# Regression bounds, held by every replicate (stat: each): the noise draws move the figures by a
+# few % from seed to seed (measured over seeds 0 to 7), the builds by 3e-4 at most (numba, numpy
+# and libm compiled for a generic x86-64 against znver3, same seeds), so each bound keeps about
+# 10 % of margin over the worst seed.
 expect:
-  - {metric: completed, equals: true}
-  - {metric: z_norm_max, max: 0.26, note: "measured 0.226 (0.234 unperturbed)"}
-  - {metric: position_error_max_m, max: 0.84, note: "measured 0.758 (0.766 unperturbed)"}
-  - {metric: phi_gap_min_rad, min: 0.2, note: "no singular shape; measured 0.384"}
+  - {metric: completed, equals: true, note: "every seed of 0 to 7"}
+  - {metric: z_norm_max, max: 0.26, note: "seeds 0 to 7: 0.197 to 0.234, seed 0 0.226 (0.234 unperturbed)"}
+  - {metric: position_error_max_m, max: 0.84, note: "seeds 0 to 7: 0.750 to 0.764 (0.766 unperturbed)"}
+  - {metric: phi_gap_min_rad, min: 0.2, note: "no singular shape; seeds 0 to 7: 0.369 to 0.390"}

@@ -38,6 +38,10 @@ outputs:
   record_rate_hz: 10.0
 # Regression bounds: measured, about 10 % of margin. Each push's recovery is the time from its
 # end until ||z|| is back at or below its value before the push (metrics.pushes).
+# The bounded figures' spread (scripts/measure_spread.py): none over seeds 0 to 7 (the scenario
+# draws nothing from its seed); MuJoCo 4.1.0 and 4.2.0 bit-identical; numba, numpy and libm
+# compiled for a generic x86-64 (no FMA, no AVX2) within 2.8e-9 relative of znver3: one run stands
+# for every machine.
 expect:
   - {metric: completed, equals: true}
   - {metric: push_recovery_s_max, max: 90.0, note: "measured 77.4 s and 81.7 s (4.8 and 5.1 s unscaled)"}

@@ -28,6 +28,10 @@ reference:
     - {t0: 45.0, t1: 50.0, v: [0.0, 0.0, 0.0]}
 outputs:
   record_rate_hz: 10.0
+# The bounded figures' spread (scripts/measure_spread.py): none over seeds 0 to 7 (the scenario
+# draws nothing from its seed); MuJoCo 4.1.0 and 4.2.0 bit-identical; numba, numpy and libm
+# compiled for a generic x86-64 (no FMA, no AVX2) within 7.9e-10 relative of znver3: one run
+# stands for every machine.
 expect:
   - {metric: completed, equals: true}
   - {metric: slip.worst_wheel_lateral_rms_pct, max: 0.1, note: "measured 0.014"}

@@ -28,7 +28,7 @@ from snakectl.io.errors import ScenarioError
 from snakectl.io.run import strict_json
 from snakectl.io.scenario import Scenario
 from snakectl.study.points import Study, plan_study
-from snakectl.study.sweep import STUDY_FILES, sweep
+from snakectl.study.sweep import STUDY_FILES, folder_info, sweep
 
 #: What a replicate check writes besides a study's files.
 REPLICATE_FILES = ("scenario.yaml", "study.yaml", "check.json")
@@ -46,6 +46,27 @@ def study_name(scen: Scenario) -> str:
     return f"{scen.spec.name[:88]}-replicates"
 
 
+def check_replicable(scen: Scenario) -> None:
+    """Refuse replicates that would all be the same run: the seed is all they differ in, and the
+    scenario draws nothing from it (a run, a sweep, ignore ``replicates``: only a check runs them).
+
+    Raises
+    ------
+    ScenarioError
+    """
+    spec = scen.spec
+    if spec.replicates > 1 and not spec.perturbations.draws_from_seed():
+        raise ScenarioError(
+            str(scen.path),
+            "replicates",
+            f"the {spec.replicates} replicates would differ only in their seed, and this scenario draws "
+            "nothing from it (no sensor noise, wheel-friction range or rough floor under perturbations): "
+            "every replicate would be the same run.",
+            "check it with replicates: 1, or add the random perturbation whose spread the bounds should "
+            "cover.",
+        )
+
+
 def check_folder(out: Path, scen: Scenario) -> None:
     """Refuse a replicates' folder that is neither new, nor empty, nor an earlier replicate check
     of the same scenario (which :func:`prepare` empties): nothing a user put there is removed.
@@ -54,6 +75,7 @@ def check_folder(out: Path, scen: Scenario) -> None:
     ------
     ScenarioError
     """
+    check_replicable(scen)
     _clear(Path(out), study_name(scen), dry=True)
 
 
@@ -67,12 +89,9 @@ def _clear(out: Path, name: str, dry: bool = False) -> None:
     entries = set(os.listdir(out))
     if not entries:
         return
-    try:
-        info = json.loads((out / "study.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        info = None
+    info = folder_info(out)
     ours = set(STUDY_FILES) | set(REPLICATE_FILES) | set(_STUDY_DIRS)
-    if not isinstance(info, dict) or info.get("study") != name or not entries <= ours:
+    if info is None or info["study"] != name or not entries <= ours:
         raise ScenarioError(
             str(out),
             None,
@@ -105,6 +124,7 @@ def prepare(scen: Scenario, out: Path) -> Study:
     Study
         One point per seed.
     """
+    check_replicable(scen)
     name = study_name(scen)
     _clear(out, name)
     try:
@@ -136,24 +156,9 @@ def prepare(scen: Scenario, out: Path) -> Study:
 
 
 @dataclass
-class ReplicateOutcome:
-    """What :func:`run_replicates` returns.
-
-    Attributes
-    ----------
-    scenario : str
-    seeds : list of int
-    summaries : list of dict or None
-        Each replicate's summary, in the order of ``seeds`` (None: it wrote none).
-    violations : list of Violation
-    statistics : list of Statistic
-        One per ``expect:`` bound.
-    folder : Path
-    status : str
-        The sweep's: ``completed``, ``interrupted``, ``terminated`` or ``incomplete``.
-    signum : int or None
-        The signal that stopped it.
-    """
+class Verdict:
+    """A scenario's verdict against its bounds, over one run or its replicates (its fields are
+    documented where the API exports it, :class:`snakectl.api.check.Check`)."""
 
     scenario: str
     seeds: list[int]
@@ -161,19 +166,14 @@ class ReplicateOutcome:
     violations: list[Violation]
     statistics: list[Statistic]
     folder: Path
-    status: str
+    status: str = "completed"
     signum: int | None = None
-    reasons: list[str | None] = field(default_factory=list)
+    stop_reasons: list[str | None] = field(default_factory=list)
 
     @property
     def holds(self) -> bool:
-        """Every replicate ran and every bound held."""
+        """Every run ended and every bound held."""
         return self.status == "completed" and not self.violations
-
-    @property
-    def completed(self) -> int:
-        """How many replicates completed."""
-        return sum(1 for s in self.summaries if s is not None and s.get("completed") is True)
 
 
 def _summary(folder: Path) -> dict | None:
@@ -183,7 +183,7 @@ def _summary(folder: Path) -> dict | None:
         return None
 
 
-def run_replicates(scen: Scenario, out, executor, on_row=None) -> ReplicateOutcome:
+def run_replicates(scen: Scenario, out, executor, on_row=None, result=Verdict) -> Verdict:
     """Run a scenario's replicates on an executor and hold them to the scenario's bounds.
 
     Parameters
@@ -195,10 +195,12 @@ def run_replicates(scen: Scenario, out, executor, on_row=None) -> ReplicateOutco
         :class:`~snakectl.study.pool.LocalPool` or :class:`~snakectl.study.cluster.DaskExecutor`.
     on_row : callable, optional
         ``on_row(row, done, total)`` as each replicate finishes (row None once at the start).
+    result : type
+        :class:`Verdict` or a subclass: the type returned.
 
     Returns
     -------
-    ReplicateOutcome
+    Verdict
         Also when a signal stopped the replicates: its ``status`` says so, and the bounds are
         evaluated on the replicates that finished.
     """
@@ -208,9 +210,12 @@ def run_replicates(scen: Scenario, out, executor, on_row=None) -> ReplicateOutco
     seeds = seeds_of(scen)
     by_id = {r["point"]: r for r in outcome.rows}
     summaries = [_summary(out / "points" / p.id) for p in plan.points]
-    reasons = [(by_id.get(p.id) or {}).get("stop_reason") for p in plan.points]
+    reasons = [
+        None if s is not None and s.get("completed") is True else (by_id.get(p.id) or {}).get("stop_reason")
+        for p, s in zip(plan.points, summaries, strict=True)
+    ]
     violations, statistics = check_replicates(summaries, seeds, scen.spec.expect)
-    result = ReplicateOutcome(
+    verdict = result(
         scen.spec.name, seeds, summaries, violations, statistics, out, outcome.status, outcome.signum, reasons
     )
     record = {
@@ -218,8 +223,8 @@ def run_replicates(scen: Scenario, out, executor, on_row=None) -> ReplicateOutco
         "scenario_file": str(scen.path),
         "seeds": seeds,
         "status": outcome.status,
-        "completed": result.completed,
-        "holds": result.holds,
+        "completed": sum(1 for why in reasons if why is None),
+        "holds": verdict.holds,
         "stop_reasons": reasons,
         "bounds": [
             {
@@ -233,13 +238,14 @@ def run_replicates(scen: Scenario, out, executor, on_row=None) -> ReplicateOutco
     }
     text = json.dumps(strict_json(record), indent=2, allow_nan=False)
     (out / "check.json").write_text(text + "\n", encoding="utf-8")
-    return result
+    return verdict
 
 
 __all__ = [
     "REPLICATE_FILES",
-    "ReplicateOutcome",
+    "Verdict",
     "check_folder",
+    "check_replicable",
     "prepare",
     "run_replicates",
     "seeds_of",

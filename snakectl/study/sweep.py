@@ -56,6 +56,15 @@ class SweepOutcome:
         return [r for r in self.rows if not r["completed"]]
 
 
+def folder_info(out: Path) -> dict | None:
+    """The ``study.json`` of a study's folder, or None where there is none that reads as one."""
+    try:
+        info = json.loads((out / "study.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return info if isinstance(info, dict) and "study" in info else None
+
+
 def check_folder(out: Path, study: Study, resume: bool, inputs: tuple[str, ...] = ()) -> None:
     """Refuse a folder that holds something other than this study's earlier sweep, or one that
     holds it without ``--resume`` (a sweep never overwrites results it was not asked to continue).
@@ -77,11 +86,8 @@ def check_folder(out: Path, study: Study, resume: bool, inputs: tuple[str, ...] 
     entries = sorted(set(os.listdir(out)) - set(inputs))
     if not entries:
         return
-    try:
-        info = json.loads((out / "study.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        info = None
-    if not isinstance(info, dict) or "study" not in info:
+    info = folder_info(out)
+    if info is None:
         raise ScenarioError(
             str(out),
             None,
@@ -353,4 +359,4 @@ def redraw(study: Study, out) -> list[str]:
     return [f"figures/{f}" for f in names]
 
 
-__all__ = ["STUDY_FILES", "SweepOutcome", "check_folder", "redraw", "sweep"]
+__all__ = ["STUDY_FILES", "SweepOutcome", "check_folder", "folder_info", "redraw", "sweep"]

@@ -4,8 +4,10 @@ A Python loop around ``mujoco.mj_step`` spends more time in the interpreter (com
 logging, checks, the controller call) than MuJoCo spends on this small model (about 10 us a
 step). These kernels run the per-step work in nopython mode and call MuJoCo's C ``mj_step``
 through ctypes on the raw model/data pointers; the arrays they touch are numpy views of the
-same MjData, so Python and the kernels see one state. They call a ctypes function, so numba
-cannot cache them on disk: they compile once per process (about a second).
+same MjData, so Python and the kernels see one state. ``mj_step`` reaches them as an argument
+(the first item of ``phys``, a ctypes function pointer that numba passes at run time), not as a
+global: a kernel whose code held the address of this process's MuJoCo library could not be
+cached on disk and would compile again in every process (about 9 s).
 """
 
 from __future__ import annotations
@@ -65,7 +67,11 @@ LOG_HEAD = (("t", 1), ("g", 3), ("phi", 2), ("phi_dot", 2), ("ctrl", 2), ("act_f
 # status codes of the kernels
 OK, TIPPED, NON_FINITE, LOG_FULL, NEAR_SINGULAR = 0, 1, 2, 3, 4
 
-_nj = numba.njit(cache=False, nogil=True)
+_nj = numba.njit(cache=True, nogil=True)
+#: For a kernel that takes a controller's ``step`` dispatcher: numba types a dispatcher argument by
+#: the dispatcher object itself, which differs in every process, so an on-disk cache would never be
+#: hit (and would grow by one entry a process); such a kernel compiles once per process.
+_nj_uncached = numba.njit(cache=False, nogil=True)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -120,11 +126,12 @@ def log_row(row, h, qpos, qvel, ctrl, act_force, sensordata, iv, st, gamma):
 def physics_steps(n, u1, u2, phys):
     """Hold the command (u1, u2) rad/s for n physics steps; returns (steps done, status).
 
-    ``phys`` is what every physics kernel takes (``MujocoPlant._physics_state``): the raw model
-    and data pointers, qpos, qvel, ctrl, actuator_force, sensordata, the integer layout, the
-    float parameters, the mutable state, the lift-off counts and the current slip-log block.
+    ``phys`` is what every physics kernel takes (``MujocoPlant._physics_state``): MuJoCo's
+    ``mj_step`` (:data:`MJ_STEP`), the raw model and data pointers, qpos, qvel, ctrl,
+    actuator_force, sensordata, the integer layout, the float parameters, the mutable state, the
+    lift-off counts and the current slip-log block.
     """
-    ma, da, qpos, qvel, ctrl, act_force, sensordata, iv, fv, st, lifted, block = phys
+    mj_step, ma, da, qpos, qvel, ctrl, act_force, sensordata, iv, fv, st, lifted, block = phys
     du, kh, h = fv[F_DU], fv[F_HOLD], fv[F_H]
     thr, upcos, gamma = fv[F_LIFT], fv[F_UPCOS], fv[F_GAMMA]
     stride = iv[I_STRIDE]
@@ -139,7 +146,7 @@ def physics_steps(n, u1, u2, phys):
         ctrl[a2] = v2 + kh * (st[S_R2] - qpos[q2])
         st[S_R1] += v1 * h
         st[S_R2] += v2 * h
-        MJ_STEP(ma, da)
+        mj_step(ma, da)
         for j in range(6):
             if sensordata[iv[I_FZ + j]] > -thr:
                 lifted[j] += 1
@@ -160,7 +167,7 @@ def physics_steps(n, u1, u2, phys):
     return n, OK
 
 
-@_nj
+@_nj_uncached
 def controlled_chunk(
     step,
     params,
@@ -194,7 +201,7 @@ def controlled_chunk(
     instant has no hold). ``phys``: as for :func:`physics_steps`. ``R``: per instant, the ratio
     the controller's rate entries ``params[rate_slots] = rate_base / R[k]`` take (a varying
     slow-down; all ones otherwise). Returns (next instant, status)."""
-    qpos, qvel, iv, fv, st = phys[2], phys[3], phys[7], phys[8], phys[9]
+    qpos, qvel, iv, fv, st = phys[3], phys[4], phys[8], phys[9], phys[10]
     for k in range(k0, k1):
         if pending[0] > 0:
             # out still holds the last instant's output (it may lie in the previous chunk)

@@ -396,8 +396,8 @@ class MujocoPlant:
         return int(self._st[K.S_STEPS])
 
     def _physics_state(self) -> tuple:
-        """What every physics kernel takes, in its order: the raw model and data pointers, the
-        MjData arrays it reads and writes, the plant's layout and state, the current log block
+        """What every physics kernel takes, in its order: MuJoCo's mj_step, the raw model and data
+        pointers, the MjData arrays it reads and writes, the plant's layout and state, the current log block
         (built again only when the log block changes: the arrays are views of one MjData, and an
         environment steps the plant from Python at every control instant)."""
         cached = self._phys  # reset and a deep copy drop it; a new log block replaces it
@@ -405,6 +405,7 @@ class MujocoPlant:
             return cached
         d = self.data
         self._phys = (
+            K.MJ_STEP,
             self.model._address,
             d._address,
             d.qpos,
