@@ -351,17 +351,15 @@ def _check_replicates(args, scen, out: Path, rest: list[str]) -> int:
         + f"; wall {time.perf_counter() - t0:.1f} s -> {result.folder}",
         flush=True,
     )
-    failed = {v.where.split(" (")[0] for v in result.violations}
     for e, st in zip(scen.spec.expect, result.statistics, strict=True):
         bound = " and ".join(
             f"{k} {getattr(e, k)!r}" for k in ("min", "max", "equals") if getattr(e, k) is not None
         )
-        verdict = "breaks" if st.where in failed else "holds"
         if st.stat == "each":
-            head = f"{'not every' if st.where in failed else 'every'} replicate holds {bound}"
+            head = f"{'every' if st.holds else 'not every'} replicate holds {bound}"
         else:
             value = "none" if st.value is None else f"{st.value:.4g}"
-            head = f"{st.stat} {value} {verdict} {bound}"
+            head = f"{st.stat} {value} {'holds' if st.holds else 'breaks'} {bound}"
         spread = st.spread()
         print(f"  {st.where}: {head}" + (f" ({spread})" if spread else ""))
     if result.signum is not None:

@@ -53,7 +53,7 @@ def test_statistics_are_those_of_the_replicates_that_give_the_metric():
     assert [s.value for s in stats] == [1.0, pytest.approx(4.9 / 3), 0.3, 4.0, 0.5]
     assert stats[0].values == (1.0, 3.0, None, 0.9) and stats[0].seeds == tuple(SEEDS)
     assert stats[0].spread() == "min 0.9, median 1, max 3 over 3 of 4"
-    assert bad == []
+    assert bad == [] and all(s.holds for s in stats)
 
 
 def test_a_statistic_past_its_bound_is_one_violation_named_with_its_statistic():

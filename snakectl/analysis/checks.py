@@ -372,6 +372,8 @@ class Statistic:
     values : tuple
         The metric per replicate, in the order of the seeds (None where a replicate lacks it).
     seeds : tuple of int
+    holds : bool
+        Whether the bound held.
     """
 
     where: str
@@ -379,6 +381,7 @@ class Statistic:
     value: object
     values: tuple
     seeds: tuple
+    holds: bool = True
 
     @property
     def given(self) -> list[float]:
@@ -442,7 +445,7 @@ def check_replicates(summaries, seeds, expect) -> tuple[list[Violation], list[St
                 else:
                     bad += _against(f"{where} (seed {seed})", v, e)
             out += bad
-            stats.append(Statistic(where, stat, not bad, tuple(values), tuple(seeds)))
+            stats.append(Statistic(where, stat, not bad, tuple(values), tuple(seeds), not bad))
             continue
         if stat == "fraction":
             value = sum(1 for v in values if v is True) / n if n else None
@@ -456,12 +459,14 @@ def check_replicates(summaries, seeds, expect) -> tuple[list[Violation], list[St
                     "min": min,
                     "max": max,
                 }[stat](numbers)
-        stats.append(Statistic(where, stat, value, tuple(values), tuple(seeds)))
         label = f"{where} ({stat} over {n} replicates)"
-        if value is None:
-            out.append(Violation(label, "no replicate gives this metric."))
-        else:
-            out += _against(label, value, e)
+        bad = (
+            [Violation(label, "no replicate gives this metric.")]
+            if value is None
+            else _against(label, value, e)
+        )
+        out += bad
+        stats.append(Statistic(where, stat, value, tuple(values), tuple(seeds), not bad))
     return out, stats
 
 
