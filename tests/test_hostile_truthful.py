@@ -15,6 +15,8 @@ def _skidding(tmp, mu: float):
     data = yaml.safe_load(PAPER_MUJOCO.read_text(encoding="utf-8"))
     data.update(name=f"skid_{mu}", duration=1.0)
     data["plant"]["friction"] = mu
+    data.pop("perturbations", None)  # every wheel at mu (the shipped scenario draws them near 1)
+    data.pop("replicates", None)
     data.pop("expect", None)
     data["reference"]["table"] = [{"t0": 0.0, "t1": 1.0, "v": [0.0, 0.0, 0.6]}]
     data["outputs"]["figures"] = False

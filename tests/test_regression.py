@@ -37,7 +37,8 @@ ENV = RERUN_ENV
 #: unchanged); recorded again with the pinned builds of constraints.txt (MuJoCo 4.2.0, numba
 #: 0.68.1, numpy 2.4.6), which the record now names: every number of every scenario unchanged
 #: but robust_terrain's (MuJoCo 4.2 settles the rigid snake on the height field otherwise), and
-#: the physics runs' metrics.slip gaining its non_slip verdict.
+#: the physics runs' metrics.slip gaining its non_slip verdict; paper_section5_mujoco recorded again
+#: when its wheels' frictions came to be drawn within 2 % of 1 (its replicates).
 _RECORD = json.loads((Path(__file__).with_name("data") / "scenario_metrics.json").read_text())
 BASELINE = _RECORD["scenarios"]
 #: numba compiles the kernels for the host CPU (its vector width and FMA decide the last bits), and

@@ -2,11 +2,14 @@
 # The commanded joint rates reach tens of rad/s: the wheels skid and lift off and the snake
 # tips over within seconds. The run stops with that diagnosis and its summary reports the slip,
 # lift-off and friction use up to that point. See paper_section5_mujoco_slow.yaml for the
-# time-scaled run in which the non-slip assumption holds.
+# time-scaled run in which the non-slip assumption holds. The six wheels' friction coefficients
+# are drawn within 2 % of 1 (no two tyres are alike): once the wheels skid the run is chaotic,
+# and the replicates sample how it fails.
 name: paper_section5_mujoco
 description: >
-  The paper's scenario on MuJoCo contact physics at s = 1 (expected to stop: tipped over).
+  The paper's scenario on MuJoCo contact physics at s = 1 (expected to stop: the wheels skid).
 duration: 60.0
+replicates: 8            # check holds the bounds over the wheel frictions of seeds 0 to 7
 control_rate_hz: 1000.0
 control_mode: zoh
 plant:
@@ -34,14 +37,18 @@ initial:
   phi: nominal
 outputs:
   record_rate_hz: 100.0
-# Regression bounds: at its own speed the paper's scenario does not satisfy the non-slip
-# assumption in MuJoCo; the run must say so (it stops, and it reports the slip).
-# The run is chaotic once the wheels skid: seeds 0 to 7 identical (it draws nothing from its
-# seed), MuJoCo 4.1.0 and 4.2.0 bit-identical, but numba, numpy and libm compiled for a
-# generic x86-64 move the stop from t = 6.818 to 6.836 s and the worst wheel's lateral slip
-# from 365 % to 338 % of speed. The bounds say what every build shows, 30 times short of it:
-# the run stops, skidding, with wheels in the air.
+perturbations:
+  wheel_friction: [0.98, 1.02]
+# Regression bounds, over the 8 replicates: at its own speed the paper's scenario does not satisfy
+# the non-slip assumption in MuJoCo; every run must say so (it stops, and it reports the slip).
+# The run is chaotic once the wheels skid: with every wheel at friction 1, numba, numpy and libm
+# compiled for a generic x86-64 moved its stop from t = 6.818 to 6.836 s and the worst wheel's
+# lateral slip from 365 % to 338 % of speed (MuJoCo 4.1.0 and 4.2.0: bit-identical). Over the
+# friction draws of seeds 0 to 7: every run stops on a near-singular shape at t = 6.77 to
+# 6.86 s, lateral slip 316 to 358 %, the worst wheel off the floor 25 to 26 % of the steps. The
+# bounds say what every draw and build shows, far short of it.
 expect:
-  - {metric: completed, equals: false, note: "stops at about 7 s: skidding, then a near-singular shape"}
-  - {metric: slip.worst_wheel_lateral_rms_pct, min: 10.0, note: "365 % (338 % with generic code)"}
-  - {metric: slip.liftoff_fraction_max, min: 0.01, note: "0.253 (0.255 with generic code)"}
+  - {metric: completed, equals: false, note: "every replicate stops: skidding, then a near-singular shape"}
+  - {metric: duration_s, max: 10.0, note: "seeds 0 to 7: 6.77 to 6.86 s"}
+  - {metric: slip.worst_wheel_lateral_rms_pct, stat: min, min: 10.0, note: "seeds 0 to 7: 316 to 358 % of speed"}
+  - {metric: slip.liftoff_fraction_max, stat: min, min: 0.01, note: "seeds 0 to 7: 0.248 to 0.259"}
