@@ -53,6 +53,7 @@ if __name__ == "__main__":  # python -m: before the slower imports below (main i
 
 import yaml
 
+from snakectl.analysis.slip import NON_SLIP_LATERAL_RMS_PCT
 from snakectl.core import registry
 from snakectl.io.errors import RunWriteError, ScenarioError
 from snakectl.study.fastest import DEFAULT_LADDER
@@ -1118,7 +1119,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     f.add_argument("scenario", help="scenario YAML file or a shipped scenario's name")
     f.add_argument(
-        "--slip", type=float, default=0.5, help="worst wheel's lateral slip RMS bound, %% (default 0.5)"
+        "--slip",
+        type=float,
+        default=NON_SLIP_LATERAL_RMS_PCT,
+        help=f"worst wheel's lateral slip RMS bound, %% (default {NON_SLIP_LATERAL_RMS_PCT:g}: the non-slip "
+        "criterion)",
     )
     f.add_argument(
         "--friction-budget", type=float, help="bound on the friction use (1 = the cone); default none"

@@ -32,6 +32,11 @@ RERUN_ENV = dict(os.environ, CI="1", RERUN_ANALYTICS="0")
 TIERS = ("fast", "full", "all")
 
 
+def _test_id(path: str, name: str) -> str:
+    """A test's id with its file's absolute path: the same test however the command line names it."""
+    return f"{Path(path).resolve().as_posix()}::{name}"
+
+
 def pytest_addoption(parser):
     parser.addoption(
         "--tier",
@@ -75,12 +80,16 @@ def _warm_kernels() -> None:
 
 def pytest_collection_modifyitems(config, items):
     tier = config.getoption("--tier")
-    if tier == "all" or any("::" in str(a) for a in config.args):  # a test named by its id runs
+    if tier == "all":
         return
+    # a test named by its id (FILE::TEST) runs whatever its tier; the others of the run keep theirs
+    named = [_test_id(*a.split("::", 1)) for a in map(str, config.args) if "::" in a]
     keep, drop = [], []
     for item in items:
         full = item.get_closest_marker("full") is not None
-        (keep if full == (tier == "full") else drop).append(item)
+        ident = _test_id(str(item.path), item.nodeid.split("::", 1)[1])
+        chosen = any(ident == n or ident.startswith((n + "[", n + "::")) for n in named)
+        (keep if chosen or full == (tier == "full") else drop).append(item)
     if drop:
         config.hook.pytest_deselected(items=drop)
         items[:] = keep

@@ -1,6 +1,6 @@
 """Bad input on the command line: exit 2, one paragraph naming the file, the key and a fix.
 
-Every malformed scenario is built in ``tmp_path`` from ``scenarios/paper_section5.yaml``
+Every malformed scenario is built in ``tmp_path`` from ``snakectl/scenarios/paper_section5.yaml``
 (shortened to 0.5 s so that the one valid run stays quick) and run as
 ``snakectl run FILE --out DIR`` through ``snakectl.cli.main`` in this process
 (:func:`hostile.cli`: the exit status, stdout and stderr a subprocess would give). Validation

@@ -136,13 +136,13 @@ def test_every_kind_of_bound_holds_on_a_real_run(tmp_path: Path):
             if isinstance(v, dict):
                 yield from leaves(v, (*path, k))
             elif isinstance(v, int | float | bool | str) and k not in ("windows", "breakpoints"):
-                yield ".".join((*path, k))
+                yield ".".join((*path, k)), v
 
     skip = ("versions", "files", "command", "scenario_file", "timeseries_units")  # not results
-    paths = [p for p in leaves(summary, ()) if p.split(".")[0] not in skip]
-    assert "metrics.z_norm_max" in paths and "completed" in paths
-    for p in paths:
-        e = ExpectSpec(metric=p, min=0.0)
+    paths = [(p, v) for p, v in leaves(summary, ()) if p.split(".")[0] not in skip]
+    assert {"metrics.z_norm_max", "completed"} <= {p for p, _ in paths}
+    for p, v in paths:  # a text is bounded by equals (min and max cannot order it)
+        e = ExpectSpec(metric=p, equals=v) if isinstance(v, str) else ExpectSpec(metric=p, min=0.0)
         assert expect_problem(e, has_z=True, has_slip=False, n_windows=n_windows) is None, p
     for k, w in enumerate(summary["metrics"]["windows"]):
         for name in w:

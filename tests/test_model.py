@@ -1,4 +1,5 @@
-"""The MuJoCo model (models/*.xml, snakectl/model.py), in the manner of MuJoCo Menagerie's model tests.
+"""The MuJoCo model (snakectl/plants/mujoco/models/*.xml, model.py beside them), in the manner of
+MuJoCo Menagerie's model tests.
 
 Compilation without warnings, names, collision filtering, stability under random commands, rest
 on the floor, the sign conventions shared with snakectl.kinematics, and editing via the plant spec.

@@ -99,7 +99,7 @@ def _observe(plant) -> np.ndarray:
 
 
 def _validate(tmp_path: Path, *sets: str) -> subprocess.CompletedProcess:
-    """``snakectl validate scenarios/straight_line.yaml --set ...`` in a subprocess."""
+    """``snakectl validate straight_line --set ...`` in a subprocess."""
     args = [sys.executable, "-m", "snakectl.cli", "validate", str(STRAIGHT)]
     for s in sets:
         args += ["--set", s]

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import copy
 import json
+import shutil
 from types import SimpleNamespace
 
 import pytest
@@ -17,7 +18,7 @@ from snakectl.analysis.checks import check_expectations, check_replicates, expec
 from snakectl.io.errors import ScenarioError
 from snakectl.io.loading import load_scenario
 from snakectl.study.points import plan_study
-from snakectl.study.replicates import check_folder, check_replicable, prepare, seeds_of
+from snakectl.study.replicates import check_folder, check_replicable, prepare, seeds_of, study_name
 
 from conftest import ROOT
 
@@ -133,11 +134,11 @@ def test_the_replicates_folder_is_replaced_only_when_it_is_this_scenarios(tmp_pa
     check_folder(out, scen)  # an earlier check of the same scenario: replaced
     prepare(scen, out)
     (out / "mine.txt").write_text("a user's file")
-    with pytest.raises(ScenarioError, match="not an earlier replicate check"):
+    with pytest.raises(ScenarioError, match="move your files out"):
         check_folder(out, scen)
     other = load_scenario(SCENARIOS / "robust_noise.yaml", {"replicates": 2, "name": "other"})
     (out / "mine.txt").unlink()
-    with pytest.raises(ScenarioError, match="not an earlier replicate check"):
+    with pytest.raises(ScenarioError, match="move your files out"):
         check_folder(out, other)
 
 
@@ -176,3 +177,60 @@ def test_check_over_replicates_runs_a_study_and_holds_each_statistic(tmp_path):
     check = snakectl.check(str(path), out=tmp_path / "api", workers=2)
     assert not check.holds and check.statistics[0].value == pytest.approx(max(z["values"]))
     assert check.study.results.shape[0] == 3
+
+
+def test_a_check_replaces_only_what_an_earlier_check_wrote(tmp_path):
+    scen = load_scenario(SCENARIOS / "robust_noise.yaml", {"replicates": 2, "duration": 1.0})
+    out = tmp_path / "rep"
+    prepare(scen, out)  # a check stopped before its sweep began: its two inputs alone
+    check_folder(out, scen)
+    info = {"study": "robust_noise-replicates", "points": [{"id": "p0000"}, {"id": "p0001"}], "figures": []}
+    (out / "study.json").write_text(json.dumps(info))
+    for pid in ("p0000", "p0001"):
+        (out / "points" / pid).mkdir(parents=True)
+    (out / "workers").mkdir()
+    (out / "workers" / "worker-0.log").write_text("")
+    check_folder(out, scen)  # what a check writes: replaced
+    for yours in (out / "points" / "mine", out / "workers" / "notes.txt"):
+        (yours.mkdir() if yours.parent.name == "points" else yours.write_text("yours"))
+        with pytest.raises(ScenarioError, match="move your files out"):
+            prepare(scen, out)
+        assert yours.exists()  # nothing of the user's is removed
+        shutil.rmtree(yours) if yours.is_dir() else yours.unlink()
+    prepare(scen, out)
+    assert sorted(p.name for p in out.iterdir()) == ["scenario.yaml", "study.yaml"]
+
+
+def test_a_scenario_name_a_study_cannot_take_gets_a_safe_study_name(tmp_path):
+    scen = load_scenario(SCENARIOS / "robust_noise.yaml", {"replicates": 2, "name": "noise test é"})
+    assert study_name(scen) == "noise_test__-replicates"
+    assert [p.values["seed"] for p in prepare(scen, tmp_path / "rep").points] == [0, 1]
+
+
+@pytest.mark.parametrize(
+    ("entry", "words"),
+    [
+        ({"metric": "scenario", "min": 1}, "is text"),
+        ({"metric": "stop_reason", "stat": "median", "max": 1}, "is text"),
+        ({"metric": "completed", "stat": "fraction", "window": 1, "min": 0.5}, "a window's"),
+    ],
+)
+def test_a_bound_on_text_or_a_fraction_of_a_window_is_refused_by_validate(tmp_path, entry, words):
+    data = yaml.safe_load((SCENARIOS / "robust_noise.yaml").read_text())
+    data["expect"] = [entry]
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ScenarioError, match=words):
+        load_scenario(path)
+
+
+def test_the_non_slip_verdict_is_a_fraction_and_a_text_value_fails_a_bound_honestly():
+    found = expect_problem(
+        bound("slip.non_slip.holds", "fraction", min=0.5), has_z=True, has_slip=True, n_windows=1
+    )
+    assert found is None
+    runs = [{"metrics": {"slip": {"non_slip": {"holds": h}}}} for h in (True, False, True, True)]
+    _, stats = check_replicates(runs, [0, 1, 2, 3], [bound("slip.non_slip.holds", "fraction", min=0.5)])
+    assert stats[0].value == 0.75 and stats[0].holds
+    bad = check_expectations({"scenario": "x", "metrics": {}}, [bound("scenario", min=1.0)])
+    assert bad and "not a number" in bad[0].message  # a violation, never a TypeError

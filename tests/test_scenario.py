@@ -49,7 +49,7 @@ def test_shipped_scenarios_load(path):
 def test_the_key_table_is_generated_from_the_schema_and_current():
     readme = (ROOT / "snakectl" / "scenarios" / "README.md").read_text()
     assert schema_doc.render(readme) == readme, (
-        "scenarios/README.md's key table is stale: run python -m snakectl.io.schema_doc --write"
+        "snakectl/scenarios/README.md's key table is stale: run python -m snakectl.io.schema_doc --write"
     )
 
 

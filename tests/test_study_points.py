@@ -263,7 +263,7 @@ def test_the_study_key_table_is_generated_from_the_schema_and_current():
 
     readme = (ROOT / "snakectl" / "studies" / "README.md").read_text()
     assert schema_doc.render(readme) == readme, (
-        "studies/README.md's key table is stale: run python -m snakectl.study.schema_doc --write"
+        "snakectl/studies/README.md's key table is stale: run python -m snakectl.study.schema_doc --write"
     )
     documented = set(re.findall(r"^\| `([^`]+)` \|", readme, flags=re.M))
     for key in (

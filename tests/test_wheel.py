@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -25,6 +26,8 @@ from conftest import RERUN_ENV, ROOT
 
 pytestmark = pytest.mark.full
 
+#: What the copy of the repository that the wheel is built from leaves out.
+_NOT_SOURCES = (".git", ".venv*", "runs", "build", "dist", "*.egg-info", "__pycache__", "*_cache", "site")
 #: Files a run needs besides the code: they must be in the wheel.
 DATA = (
     "snakectl/plants/mujoco/models/scene.xml",
@@ -40,6 +43,10 @@ DATA = (
 def fresh(tmp_path_factory):
     """(python, snakectl command, environment) of a fresh venv holding the wheel."""
     base = tmp_path_factory.mktemp("wheel")
+    # built from a copy of the sources: a build in the repository would leave build/ there, whose
+    # stale files (of a module since removed) a later wheel would carry
+    source = base / "source"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(*_NOT_SOURCES))
     build = subprocess.run(
         [
             sys.executable,
@@ -50,7 +57,7 @@ def fresh(tmp_path_factory):
             "--no-build-isolation",
             "-w",
             str(base),
-            str(ROOT),
+            str(source),
         ],
         capture_output=True,
         text=True,

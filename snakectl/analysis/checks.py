@@ -244,18 +244,40 @@ def expect_problem(
 
 #: The statistics a bound may take over a scenario's replicates (``ExpectSpec.stat``).
 STATS = ("each", "median", "mean", "min", "max", "fraction")
-#: The metrics a ``fraction`` bound counts: those whose value is true or false.
-BOOLEAN_METRICS = ("completed",)
+#: The metrics whose value is true or false: a ``fraction`` bound counts the replicates where it is
+#: true; they take ``equals`` and no numeric statistic.
+BOOLEAN_METRICS = ("completed", "slip.non_slip.holds", "metrics.slip.non_slip.holds")
+#: The summary keys that hold text: only ``equals`` (with ``stat: each``) can bound them.
+_NUMERIC_TOP = ("seed", "duration_s", "duration_requested_s", "time_scale", "control_rate_hz", "completed")
+TEXT_METRICS = (
+    *(k for k in SUMMARY_PATHS[None] if k not in _NUMERIC_TOP),
+    "timing.controller_timing",
+    "timing.machine",
+    "reference_conditioning.blend_order",
+)
 
 
 def _stat_problem(e) -> tuple[str, str, str] | None:
     stat = getattr(e, "stat", "each")
+    if e.metric in TEXT_METRICS and (e.min is not None or e.max is not None or stat != "each"):
+        return (
+            "stat" if stat != "each" else ("min" if e.min is not None else "max"),
+            f"'{e.metric}' is text: it has no {stat if stat != 'each' else 'order'} to bound.",
+            "bound it with equals (and stat: each), or name a number.",
+        )
     if stat == "fraction":
-        if e.metric not in BOOLEAN_METRICS or e.window is not None or e.breakpoint is not None:
+        if e.window is not None or e.breakpoint is not None:
+            return (
+                "stat",
+                "a fraction counts the replicates whose metric is true, and a window's or a breakpoint's "
+                "metrics are numbers.",
+                "bound the window's metric with median, mean, min, max or each.",
+            )
+        if e.metric not in BOOLEAN_METRICS:
             return (
                 "stat",
                 f"a fraction counts the replicates whose metric is true, and '{e.metric}' is not one of "
-                f"{', '.join(BOOLEAN_METRICS)}.",
+                f"{', '.join(BOOLEAN_METRICS[:2])}.",
                 "bound the fraction of completed, or use median, mean, min, max or each.",
             )
         if e.equals is not None:
@@ -321,6 +343,9 @@ def metric_value(summary: dict, e):
 
 def _against(where: str, value, e, what: str = "is") -> list[Violation]:
     out = []
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if (e.min is not None or e.max is not None) and value is not None and not number:
+        return [Violation(where, f"{what} {value!r}, not a number: min and max cannot bound it.")]
     if e.equals is not None and value != e.equals:
         out.append(Violation(where, f"{what} {value!r}, expected {e.equals!r}."))
     if e.min is not None and (value is None or not value >= e.min):
@@ -402,7 +427,7 @@ def _median(values: list[float]) -> float:
     return g[n // 2] if n % 2 else 0.5 * (g[n // 2 - 1] + g[n // 2])
 
 
-def check_replicates(summaries, seeds, expect) -> tuple[list[Violation], list[Statistic]]:
+def check_replicates(summaries, seeds, expect, reasons=None) -> tuple[list[Violation], list[Statistic]]:
     """Evaluate every bound over a scenario's replicates.
 
     Parameters
@@ -413,6 +438,9 @@ def check_replicates(summaries, seeds, expect) -> tuple[list[Violation], list[St
         The replicates' seeds, in the same order.
     expect : sequence of ExpectSpec
         The scenario's bounds, each with its ``stat``.
+    reasons : sequence of str or None, optional
+        Why each replicate without a summary has none (``bad_input``: its draw was refused), for
+        the violations' messages.
 
     Returns
     -------
@@ -436,11 +464,12 @@ def check_replicates(summaries, seeds, expect) -> tuple[list[Violation], list[St
         stat = getattr(e, "stat", "each")
         if stat == "each":
             bad = []
-            for seed, s, v, gone in zip(seeds, summaries, values, missing, strict=True):
+            for k, (seed, s, v, gone) in enumerate(zip(seeds, summaries, values, missing, strict=True)):
                 if gone:
-                    why = (
-                        "wrote no summary" if s is None else "has no such metric (it may have stopped early)"
-                    )
+                    why = "has no such metric (it may have stopped early)"
+                    if s is None:
+                        reason = reasons[k] if reasons is not None else None
+                        why = "wrote no summary" + (f" ({reason})" if reason else "")
                     bad.append(Violation(f"{where} (seed {seed})", f"the replicate {why}."))
                 else:
                     bad += _against(f"{where} (seed {seed})", v, e)
@@ -450,7 +479,7 @@ def check_replicates(summaries, seeds, expect) -> tuple[list[Violation], list[St
         if stat == "fraction":
             value = sum(1 for v in values if v is True) / n if n else None
         else:
-            numbers = [float(v) for v in values if isinstance(v, int | float) and not isinstance(v, bool)]
+            numbers = Statistic(where, stat, None, tuple(values), tuple(seeds)).given
             value = None
             if numbers:
                 value = {

@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 from snakectl.analysis.checks import check_expectations
 from snakectl.api.run import RUNS, run
 from snakectl.api.scenario import load_scenario
 from snakectl.api.study import Study, check_executor, executor_for
+from snakectl.core.stop import StopReason
 from snakectl.io.errors import ScenarioError
 from snakectl.io.scenario import Scenario
 from snakectl.study.replicates import Verdict, check_folder, run_replicates, study_name
+
+#: The stop reasons of a run a signal stopped, and the signal.
+_STOPPED_BY = {StopReason.INTERRUPTED: signal.SIGINT, StopReason.TERMINATED: signal.SIGTERM}
 
 
 class Check(Verdict):
@@ -93,7 +98,11 @@ def check(scenario, out=None, workers=None, scheduler=None, *, security=None, on
         r = run(scen, out, on_interrupt="return")
         bad = check_expectations(r.summary, scen.spec.expect)
         reason = None if r.summary["completed"] else r.summary["stop_reason"]
-        return Check(scen.spec.name, [scen.spec.seed], [r.summary], bad, [], r.folder, stop_reasons=[reason])
+        signum = _STOPPED_BY.get(reason)
+        status = reason if signum is not None else "completed"
+        return Check(
+            scen.spec.name, [scen.spec.seed], [r.summary], bad, [], r.folder, status, signum, [reason]
+        )
     folder = RUNS / study_name(scen) if out is None else Path(out)
     check_folder(folder, scen)  # before a worker starts
     executor = executor_for(workers, scheduler, security, folder)

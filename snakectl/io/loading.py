@@ -244,10 +244,13 @@ def read_mapping(
     """
     p = Path(path) if kind is None else shipped.resolve(path, kind)
     if not p.is_file():
-        fix = f"give the path of a YAML file of this kind, e.g. {example}"
+        fix = f"give the path of a YAML file of this kind ({example})"
         if kind is not None:
             listed = ", ".join(shipped.names(kind))
-            fix += f", or the name of a shipped {kind} ({listed}; `snakectl list` describes them)"
+            fix = (
+                f"give the path of a {kind} file, or the name of a shipped {kind} ({listed}; "
+                "`snakectl list` describes them)"
+            )
         raise ScenarioError(
             str(p),
             None,

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from snakectl.analysis.slip import NON_SLIP_LATERAL_RMS_PCT
 from snakectl.reference.clock import RunClock
 
 #: The slow-downs tried, fastest first.
@@ -45,7 +46,7 @@ class Criteria:
         Bound on ``metrics.slip.friction_use_max`` (1 = on the friction cone); None: no bound.
     """
 
-    slip_pct: float = 0.5
+    slip_pct: float = NON_SLIP_LATERAL_RMS_PCT
     friction_budget: float | None = None
 
     def verdict(self, summary: dict) -> str | None:

@@ -6,8 +6,8 @@ A figure that spreads over the draws of a scenario's perturbations (a terrain, s
 that a chaotic run moves with the last bits of a build, says nothing in one trajectory; its bound
 is on a statistic of the replicates (the median, the share that completed).
 
-The replicates' folder is a study's folder (``snakectl.Study.load`` reads it; ``snakectl sweep
-FOLDER/study.yaml --out FOLDER --resume`` continues it) with three more files:
+The replicates' folder is a study's folder (``snakectl.Study.load`` reads it) with three more
+files:
 ``scenario.yaml``, the scenario as resolved (overrides applied), which every replicate runs with
 its own seed; ``study.yaml``, the study of those seeds; and ``check.json``, the verdict: each
 bound's statistic with the value of every replicate, and the violations.
@@ -16,7 +16,7 @@ bound's statistic with the value of every replicate, and the violations.
 from __future__ import annotations
 
 import json
-import os
+import re
 import shutil
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -32,8 +32,6 @@ from snakectl.study.sweep import STUDY_FILES, folder_info, sweep
 
 #: What a replicate check writes besides a study's files.
 REPLICATE_FILES = ("scenario.yaml", "study.yaml", "check.json")
-#: The folders a study writes.
-_STUDY_DIRS = ("points", "figures", "workers")
 
 
 def seeds_of(scen: Scenario) -> list[int]:
@@ -42,8 +40,10 @@ def seeds_of(scen: Scenario) -> list[int]:
 
 
 def study_name(scen: Scenario) -> str:
-    """The study's name: ``NAME-replicates``."""
-    return f"{scen.spec.name[:88]}-replicates"
+    """The study's name, ``NAME-replicates``, with any character a study's name may not hold
+    (letters, digits, ``_.-``) written as ``_``: a scenario's name may hold spaces."""
+    safe = re.sub(r"[^A-Za-z0-9_.-]", "_", scen.spec.name[:88])
+    return f"{safe if safe[:1].isalnum() else 's' + safe}-replicates"
 
 
 def check_replicable(scen: Scenario) -> None:
@@ -79,6 +79,39 @@ def check_folder(out: Path, scen: Scenario) -> None:
     _clear(Path(out), study_name(scen), dry=True)
 
 
+def _written(out: Path, name: str) -> list[Path] | None:
+    """What an earlier replicate check of the study ``name`` wrote into ``out`` (every entry of the
+    folder, each checked to be one), or None if the folder holds anything else: a file of the
+    user's, another study's results, a point folder its ``study.json`` does not list."""
+    entries = sorted(out.iterdir())
+    info = folder_info(out)
+    if info is None:  # stopped before its sweep began: only its two inputs, naming this study
+        try:
+            began = yaml.safe_load((out / "study.yaml").read_text(encoding="utf-8")).get("name")
+        except (OSError, yaml.YAMLError, AttributeError):
+            began = None
+        ok = began == name and {e.name for e in entries} <= set(REPLICATE_FILES[:2])
+        return entries if ok else None
+    if info["study"] != name:
+        return None
+    points = {p.get("id") for p in info.get("points", []) if isinstance(p, dict)}
+    figures = {Path(f).name for f in info.get("figures", [])}
+    allowed = {
+        "points": lambda e: e.is_dir() and e.name in points,
+        "workers": lambda e: e.is_file() and re.fullmatch(r"worker-\d+\.log", e.name) is not None,
+        "figures": lambda e: e.is_file() and e.name in figures,
+    }
+    for e in entries:
+        if e.is_symlink():
+            return None
+        if e.name in allowed:
+            if not e.is_dir() or not all(allowed[e.name](f) for f in e.iterdir()):
+                return None
+        elif e.name not in (*STUDY_FILES, *REPLICATE_FILES) or not e.is_file():
+            return None
+    return entries
+
+
 def _clear(out: Path, name: str, dry: bool = False) -> None:
     if not out.exists():
         return
@@ -86,24 +119,19 @@ def _clear(out: Path, name: str, dry: bool = False) -> None:
         raise ScenarioError(
             str(out), None, "the output path exists and is not a folder.", "give --out a folder path."
         )
-    entries = set(os.listdir(out))
-    if not entries:
-        return
-    info = folder_info(out)
-    ours = set(STUDY_FILES) | set(REPLICATE_FILES) | set(_STUDY_DIRS)
-    if info is None or info["study"] != name or not entries <= ours:
+    written = _written(out, name)
+    if written is None:
         raise ScenarioError(
             str(out),
             None,
-            "the folder is not empty and is not an earlier replicate check of this scenario "
-            f"({', '.join(sorted(entries)[:3])}...).",
-            "give --out a new or empty folder (default runs/NAME-replicates).",
+            "the folder is not empty and does not hold an earlier replicate check of this scenario alone, "
+            "which is all a check replaces.",
+            "give --out a new or empty folder (default runs/NAME-replicates), or move your files out of it.",
         )
     if dry:
         return
-    for entry in entries:
-        path = out / entry
-        if path.is_dir() and not path.is_symlink():
+    for path in written:
+        if path.is_dir():
             shutil.rmtree(path)
         else:
             path.unlink()
@@ -134,13 +162,6 @@ def prepare(scen: Scenario, out: Path) -> Study:
             str(out), None, f"the folder cannot be created ({exc.strerror}).", "give a writable --out."
         ) from None
     seeds = seeds_of(scen)
-    resolved = scen.spec.model_dump(mode="json")
-    (out / "scenario.yaml").write_text(
-        f"# {scen.spec.name} as resolved from {scen.path} (overrides applied): the scenario every\n"
-        "# replicate of this folder runs, each at its own seed.\n"
-        + yaml.safe_dump(resolved, sort_keys=False, allow_unicode=True),
-        encoding="utf-8",
-    )
     data = {
         "name": name,
         "description": f"The {len(seeds)} replicates of {scen.spec.name} (seeds {seeds[0]} to {seeds[-1]}), "
@@ -151,7 +172,15 @@ def prepare(scen: Scenario, out: Path) -> Study:
         "outputs": {"recordings": "failed"},
     }
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+    # the study first: a check stopped before its sweep began leaves a folder that names its study
     (out / "study.yaml").write_text(text, encoding="utf-8")
+    resolved = scen.spec.model_dump(mode="json")
+    (out / "scenario.yaml").write_text(
+        f"# {scen.spec.name} as resolved from {scen.path} (overrides applied): the scenario every\n"
+        "# replicate of this folder runs, each at its own seed.\n"
+        + yaml.safe_dump(resolved, sort_keys=False, allow_unicode=True),
+        encoding="utf-8",
+    )
     return plan_study(out / "study.yaml", text, data)
 
 
@@ -214,7 +243,7 @@ def run_replicates(scen: Scenario, out, executor, on_row=None, result=Verdict) -
         None if s is not None and s.get("completed") is True else (by_id.get(p.id) or {}).get("stop_reason")
         for p, s in zip(plan.points, summaries, strict=True)
     ]
-    violations, statistics = check_replicates(summaries, seeds, scen.spec.expect)
+    violations, statistics = check_replicates(summaries, seeds, scen.spec.expect, reasons)
     verdict = result(
         scen.spec.name, seeds, summaries, violations, statistics, out, outcome.status, outcome.signum, reasons
     )

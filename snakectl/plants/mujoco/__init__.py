@@ -20,7 +20,7 @@ register(
     "mujoco",
     MujocoPlantSpec,
     _build,
-    summary="the MJCF snake of models/ on MuJoCo contact physics",
+    summary="the MJCF snake of snakectl/plants/mujoco/models/ on MuJoCo contact physics",
 )
 
 

@@ -31,7 +31,7 @@ class MujocoPlantSpec(Spec):
     """The snake in MuJoCo (``models/scene.xml``, edited to these values)."""
 
     type: Literal["mujoco"] = "mujoco"
-    """``mujoco``: the MJCF snake of ``models/`` on MuJoCo contact physics."""
+    """``mujoco``: the MJCF snake of ``snakectl/plants/mujoco/models/`` on MuJoCo contact physics."""
     link_length: bounded(0.0, 100.0) = _DEFAULT.link_length
     """Axle-to-adjacent-joint distance L, m, at most 100 (the controller believes the same L unless
     `perturbations.model_mismatch` says otherwise)."""
