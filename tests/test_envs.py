@@ -105,6 +105,50 @@ def test_an_episode_with_a_push_is_the_native_run_with_it(tmp_path):
     assert json.dumps(episode["metrics"], sort_keys=True) == json.dumps(native["metrics"], sort_keys=True)
 
 
+#: Sensor noise, an actuation delay of 3 periods and a friction drawn for each wheel.
+PERTURBED = {
+    "duration": 0.5,
+    "perturbations": {
+        "sensor_noise": {"std": {"x": 0.01, "y": 0.01, "theta": 0.01, "phi": 0.005}},
+        "delay": {"actuation_s": 0.012},
+        "wheel_friction": [0.8, 1.2],
+    },
+}
+
+
+def test_an_episode_draws_its_own_perturbations_and_the_tf_policy_is_the_native_run(tmp_path):
+    """Domain randomisation is a scenario file: every perturbation acts in the environment, each
+    reset draws a new realisation from its seed, and the TF policy's episode of seed s is the
+    native run of ``seed: s``, bit for bit."""
+    env = envs.load(FAST, **PERTURBED)
+    draws = {}
+    for seed in (11, 12, 11):
+        env.task.next_episode_seed = seed
+        ts = env.reset()
+        draws.setdefault(seed, []).append(
+            (env.physics.plant.wheel_friction.copy(), ts.observation["phi"].copy(), env.physics.phi())
+        )
+    (mu11, phi11, true11), (mu12, phi12, _) = draws[11][0], draws[12][0]
+    assert not np.array_equal(mu11, mu12) and not np.array_equal(phi11, phi12)
+    assert np.all((mu11 >= 0.8) & (mu11 <= 1.2)) and len(set(mu11.tolist())) == 6
+    assert not np.array_equal(phi11, true11)  # the observation is what the noisy sensors read
+    np.testing.assert_array_equal(draws[11][1][0], mu11)  # the same seed, the same realisation
+    np.testing.assert_array_equal(draws[11][1][1], phi11)
+    env.task.next_episode_seed = 11
+    episode = envs.record_episode(env, envs.tf_policy(env), tmp_path / "episode").summary
+    assert episode["episode"]["seed"] == 11
+    native = run_scenario(load_scenario(FAST, {**PERTURBED, "seed": 11}), tmp_path / "native").summary
+    assert native["perturbations"]["applied"]["plant"]["wheel_friction"] == dict(
+        zip(episode["perturbations"]["applied"]["plant"]["wheel_friction"], mu11.tolist(), strict=True)
+    )
+    assert json.dumps(episode["metrics"], sort_keys=True) == json.dumps(native["metrics"], sort_keys=True)
+    a = np.load(tmp_path / "episode" / "timeseries.npz")
+    b = np.load(tmp_path / "native" / "timeseries.npz")
+    assert sorted(a.files) == sorted(b.files) and "phi_dot_applied" in a.files
+    for key in a.files:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
 def test_load_refuses_a_governed_scenario():
     with pytest.raises(ScenarioError) as info:
         envs.load(FAST, **{"governor.enabled": True, "time_scale": 8.0, "time_scale_ramp_s": 0.0})
@@ -376,7 +420,6 @@ def test_named_accessors_agree_with_the_measurement():
     ("scenario", "overrides", "key"),
     [
         ("paper_section5.yaml", {}, "plant.type"),
-        ("robust_noise.yaml", {"plant": {"type": "mujoco"}}, "perturbations"),
         ("paper_section5_mujoco.yaml", {"control_mode": "continuous"}, "control_mode"),
     ],
 )

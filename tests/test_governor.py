@@ -84,8 +84,9 @@ def test_the_rule_doubles_halves_and_holds_within_its_bounds():
     assert g.s == 2.0
 
 
-def _governed(tmp_path=None, **settings):
+def _governed(tmp_path=None, extra=None, **settings):
     ov = {
+        **(extra or {}),
         "governor.enabled": True,
         "time_scale": 8.0,
         "duration": 7.0,
@@ -97,10 +98,18 @@ def _governed(tmp_path=None, **settings):
     return load_scenario(SLOW, ov)
 
 
-def test_a_governed_run_is_its_replay_bit_for_bit():
+@pytest.mark.parametrize(
+    "extra",
+    [
+        {},
+        # the channel's draws belong to instants, not to the passes: both see the same noise
+        {"perturbations.sensor_noise.std.x": 0.005, "perturbations.delay.actuation_s": 0.008},
+    ],
+)
+def test_a_governed_run_is_its_replay_bit_for_bit(extra):
     """The loop with the governor in it, and the run recorded on the clock it built, give the
-    same measurements and commands at every control instant."""
-    scen = _governed(friction_budget=0.05, s_min=4.0, s_max=12.0, double_s=0.2, halve_s=0.5)
+    same measurements and commands at every control instant, perturbed or not."""
+    scen = _governed(extra=extra, friction_budget=0.05, s_min=4.0, s_max=12.0, double_s=0.2, halve_s=0.5)
     periods = []
     govern_scenario(scen, on_period=lambda k0, st, ct: periods.append((k0, st.copy(), ct.copy())))
     clock = scen.governed_clock
@@ -148,7 +157,6 @@ def test_a_governed_scenario_runs_headless_with_its_governor_in_the_summary(tmp_
         ({"governor.period_s": 1e-4}, "shorter than a control period"),
         ({"time_scale": 2.0}, "outside [s_min, s_max]"),
         ({"governor.s_min": 40.0}, "governor.s_min = 40 is larger than governor.s_max = 32"),
-        ({"perturbations.sensor_noise.bias.x": 0.01}, "simulated twice"),
         ({"perturbations.pushes": [{"t_s": 10.0, "force_n": 5.0}]}, "timed on the run's clock"),
         ({"time_scale_ramp_s": 1.0}, "time_scale_ramp_s: 0"),
         ({"plant.slip_rate_hz": 5.0}, "less than once per governor period"),

@@ -62,7 +62,7 @@ def test_the_sample_a_stop_was_detected_on_is_in_the_metrics(tmp_path):
 @pytest.mark.parametrize(
     ("source", "mode", "timing"),
     [
-        (PAPER, "zoh", "per_evaluation"),
+        (PAPER, "zoh", "compiled_loop"),  # the kinematic plant has a compiled loop too
         (PAPER, "continuous", "continuous"),
         (PAPER_MUJOCO, "zoh", "compiled_loop"),
     ],

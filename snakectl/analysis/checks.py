@@ -4,12 +4,16 @@ Each bound names a metric by its dotted path in ``summary.json`` (``completed``,
 ``metrics.z_norm_max``, ``metrics.slip.worst_wheel_lateral_rms_pct``; a bare name is looked up
 under ``metrics``), optionally inside a window (the index of a row of the reference table) or
 at a breakpoint (the index of a row boundary: 0 is the start of row 1), and gives ``min``,
-``max`` or ``equals``.
+``max`` or ``equals``. The metrics a bound may name are those the registered metric terms declare
+(:class:`snakectl.analysis.metrics.MetricSpec`): a built-in term's numbers under ``metrics``, a
+plugin term's under ``metrics.<term>``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from snakectl.analysis.metrics import registered_terms, reserved_names
 
 
 @dataclass(frozen=True)
@@ -71,20 +75,34 @@ SUMMARY_PATHS = {
 #: Summary blocks whose keys depend on the controller (``initial``: alpha0, z_norm0, ...): any
 #: sub-key is accepted here and looked up by the run.
 OPEN_BLOCKS = ("initial",)
+
+
+def _builtin_numbers(*needs: str) -> tuple[str, ...]:
+    """The numbers of the built-in metric terms that need exactly ``needs`` (``MetricSpec.needs``),
+    in the order of the metrics block."""
+    builtin, _ = registered_terms()
+    return tuple(
+        k
+        for e in builtin
+        if set(getattr(e.spec, "needs", ())) == set(needs)
+        for k in getattr(e.spec, "keys", ())
+    )
+
+
 #: The ``metrics`` of every run, and those only a controller with an error z gives.
-METRICS = (
-    "position_error_max_m",
-    "position_error_final_m",
-    "heading_error_max_rad",
-    "phi_abs_max_rad",
-    "phi_gap_min_rad",
-    "phi_dot_abs_max_rad_s",
-)
-Z_METRICS = ("z_norm_max", "z_norm_final")
+METRICS = _builtin_numbers()
+Z_METRICS = _builtin_numbers("z")
 #: The metrics of a run whose commands pass through a perturbation channel (what the actuators
 #: held), and those of a run with pushes (recovery of ||z||: :class:`.metrics.OnlineMetrics`).
-APPLIED_METRICS = ("phi_dot_applied_abs_max_rad_s", "phi_dot_applied_slew_max_rad_s2")
-PUSH_METRICS = ("push_recovery_s_max", "push_z_peak_max")
+APPLIED_METRICS = _builtin_numbers("applied")
+PUSH_METRICS = _builtin_numbers("pushes", "z")
+#: What a metric term may need of a run (``MetricSpec.needs``), as a bound's problem says it.
+NEEDS = {
+    "z": "a controller with an error z",
+    "pushes": "perturbations.pushes",
+    "applied": "a perturbations block that acts on the commands",
+    "slip": "a plant that keeps a slip log",
+}
 #: The metrics of a window (``window:``), those that need z, and those of a breakpoint (all need z).
 WINDOW_METRICS = ("t0", "t1", "position_error_max_m")
 Z_WINDOW_METRICS = ("z_norm_max", "z_norm_final", "z_decay_rate")
@@ -209,18 +227,25 @@ def expect_problem(
     if parts[0] in OPEN_BLOCKS and len(parts) > 1:
         return None
     inner = parts[1:] if parts[0] == "metrics" else parts
+    _, others = registered_terms()
+    reserved = reserved_names()  # a plugin's term named like one of these is refused by the run
+    plugins = {t.type: t.spec for t in others if t.type not in reserved}
     known = (
         METRICS
         + (Z_METRICS if has_z else ())
         + (("slip",) if has_slip else ())
         + (APPLIED_METRICS if has_applied else ())
         + (PUSH_METRICS if has_pushes and has_z else ())
+        + tuple(f"{name}.<key>" for name in plugins)
     )
     head = inner[0] if inner else ""
     fix = (
         f"name a summary key ({', '.join(SUMMARY_PATHS[None][-3:])}, ...) or a metric ({', '.join(known)}); "
         "windows and breakpoints through 'window:' or 'breakpoint:'."
     )
+    if head in plugins:
+        have = {"z": has_z, "pushes": has_pushes, "applied": has_applied, "slip": has_slip}
+        return _term_problem(e.metric, inner, plugins[head], have, fix)
     if head in Z_METRICS and not has_z:
         return "metric", f"'{e.metric}' needs an error z, and this controller has none.", fix
     if head in APPLIED_METRICS and not has_applied:
@@ -239,6 +264,25 @@ def expect_problem(
         )
     if head != "slip" and len(inner) > 1:
         return "metric", f"'{e.metric}': {head} is a number, it has no sub-keys.", fix
+    return None
+
+
+def _term_problem(metric: str, inner: list[str], spec, have: dict, fix: str) -> tuple[str, str, str] | None:
+    """Why a bound cannot name this key of a plugin's metric term (its block ``metrics.<term>``)."""
+    head = inner[0]
+    missing = [NEEDS[n] for n in sorted(getattr(spec, "needs", ())) if n in NEEDS and not have[n]]
+    if missing:
+        return "metric", f"'{metric}' needs {' and '.join(missing)}, which runs of this scenario lack.", fix
+    keys = getattr(spec, "keys", ())
+    listed = f" with a key of {', '.join(keys)}" if keys else ""
+    if len(inner) < 2:
+        return (
+            "metric",
+            f"'{metric}' is the block of the metric term {head}, not a number.",
+            f"use {head}.<key>{listed}.",
+        )
+    if keys and inner[1] not in keys:
+        return "metric", f"'{metric}' is not a key of the metric term {head}.", f"use {head}.<key>{listed}."
     return None
 
 
@@ -504,6 +548,7 @@ __all__ = [
     "BOOLEAN_METRICS",
     "BREAKPOINT_METRICS",
     "METRICS",
+    "NEEDS",
     "OPEN_BLOCKS",
     "PUSH_METRICS",
     "SLIP_KEYS",

@@ -1,7 +1,9 @@
 """Non-slip validation: how far MuJoCo's contact physics departs from the paper's model.
 
-Everything here is computed from the MuJoCo plant's slip log (:mod:`snakectl.plants.mujoco.plant`);
-nothing reaches into the loop. Definitions (world frame, flat floor, wheel radius r):
+Everything here is computed from a physics plant's slip log (``plant.slip_log()``, its columns
+named by ``plant.layout``) and labelled with the wheel and segment names the plant tells
+(``plant.geometry.wheels`` and ``.segments``); nothing reaches into the loop or into the MuJoCo
+modules. Definitions (world frame, flat floor, wheel radius r):
 
 * contact point of a wheel: ``P = c - r e_z``; its velocity ``v_P = v_c + w x (-r e_z)``
   (``v_c``, ``w`` the wheel's linear and angular velocity);
@@ -23,7 +25,7 @@ nothing reaches into the loop. Definitions (world frame, flat floor, wheel radiu
 Friction use divides by each wheel's own coefficient (``plant.wheel_friction``: drawn per wheel
 by ``perturbations.wheel_friction``, else ``plant.friction`` for all six).
 
-On the MuJoCo-only floors (:mod:`snakectl.plants.mujoco.perturbations`):
+On the MuJoCo-only floors (``perturbations.floor``):
 
 * **slope**: the plant tilts gravity and keeps the floor as the world's x-y plane, so every
   formula above is exact in the floor's frame; only the static load changes, to
@@ -47,8 +49,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from snakectl.plants.mujoco.spec import SEGMENTS as SEGMENT_ORDER
-from snakectl.plants.mujoco.spec import WHEELS as WHEEL_ORDER
+from snakectl.plants.base import SEGMENTS, WHEELS
+
+#: The default order of the per-wheel and per-segment results: the plant interface's
+#: (a plant tells its own, ``plant.geometry.wheels`` and ``.segments``).
+WHEEL_ORDER = WHEELS
+SEGMENT_ORDER = SEGMENTS
 
 #: A wheel whose normal force is below this share of its static load counts as lifted off.
 _LIFTOFF_SHARE = 0.01
@@ -107,15 +113,15 @@ def replay(t, g0, phi, phi_dot, gamma, link_length=1.0):
     return np.stack([x, y, th], axis=1), np.stack([vl, vth], axis=1)
 
 
-def _per_wheel(mu) -> np.ndarray:
-    """A friction coefficient, one for all wheels or one per wheel, as an array of six."""
+def _per_wheel(mu, count: int) -> np.ndarray:
+    """A friction coefficient, one for all wheels or one per wheel, as an array of ``count``."""
     arr = np.asarray(mu, dtype=float)
-    if arr.shape not in ((), (len(WHEEL_ORDER),)):
-        raise ValueError(f"mu must be one number or one per wheel (6), got shape {arr.shape}")
-    return np.broadcast_to(arr, (len(WHEEL_ORDER),))
+    if arr.shape not in ((), (count,)):
+        raise ValueError(f"mu must be one number or one per wheel ({count}), got shape {arr.shape}")
+    return np.broadcast_to(arr, (count,))
 
 
-def slip_series(log, layout, wheel_radius, mu):
+def slip_series(log, layout, wheel_radius, mu, *, wheels=WHEEL_ORDER, segments=SEGMENT_ORDER):
     """Per-sample slip quantities from a slip log.
 
     Parameters
@@ -126,8 +132,12 @@ def slip_series(log, layout, wheel_radius, mu):
         m.
     mu : float or array_like, shape (6,)
         Sliding friction coefficient of the wheel-floor contact, one for all wheels or one per
-        wheel (order :data:`WHEEL_ORDER`, e.g. ``plant.wheel_friction``): friction use is
+        wheel (order ``wheels``, e.g. ``plant.wheel_friction``): friction use is
         ``|F_t| / (mu F_n)``, 1 on the friction cone.
+    wheels, segments : sequence of str
+        The plant's wheel and segment names (``plant.geometry.wheels`` and ``.segments``): the
+        log's columns ``linvel_<wheel>``, ``linvel_axle_<segment>``, ... are read in this order,
+        which is that of the per-wheel and per-axle results.
 
     Returns
     -------
@@ -141,17 +151,17 @@ def slip_series(log, layout, wheel_radius, mu):
         (zero without contact).
     """
     col = layout.columns
-    n = log.shape[0]
-    lat = np.empty((n, 6))
-    roll = np.empty((n, 6))
-    normal = np.empty((n, 6))
-    use = np.empty((n, 6))
-    found = np.empty((n, 6), dtype=bool)
-    velocity = np.empty((n, 6, 3))
-    force = np.empty((n, 6, 3))
-    mu = _per_wheel(mu)
+    n, k = log.shape[0], len(wheels)
+    lat = np.empty((n, k))
+    roll = np.empty((n, k))
+    normal = np.empty((n, k))
+    use = np.empty((n, k))
+    found = np.empty((n, k), dtype=bool)
+    velocity = np.empty((n, k, 3))
+    force = np.empty((n, k, 3))
+    mu = _per_wheel(mu, k)
     ez = np.array([0.0, 0.0, 1.0])
-    for j, w in enumerate(WHEEL_ORDER):
+    for j, w in enumerate(wheels):
         vc = log[:, col[f"linvel_{w}"]]
         om = log[:, col[f"angvel_{w}"]]
         a = _horizontal_unit(log[:, col[f"axis_{w}"]])
@@ -168,8 +178,8 @@ def slip_series(log, layout, wheel_radius, mu):
         ft = np.hypot(c[:, 1], c[:, 2])
         normal[:, j] = np.where(found[:, j], fn, 0.0)
         use[:, j] = np.where(found[:, j] & (fn > 1e-9), ft / (mu[j] * np.maximum(fn, 1e-9)), np.nan)
-    axle = np.empty((n, 3))
-    for j, s in enumerate(SEGMENT_ORDER):
+    axle = np.empty((n, len(segments)))
+    for j, s in enumerate(segments):
         v = log[:, col[f"linvel_axle_{s}"]]
         y = _horizontal_unit(log[:, col[f"lateral_{s}"]])
         axle[:, j] = np.sum(v * y, axis=1)
@@ -191,7 +201,18 @@ def slip_series(log, layout, wheel_radius, mu):
     }
 
 
-def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma, mu, link_length=1.0):
+def slip_summary(
+    log,
+    layout,
+    wheel_radius,
+    wheel_static_load,
+    gamma,
+    mu,
+    link_length=1.0,
+    *,
+    wheels=WHEEL_ORDER,
+    segments=SEGMENT_ORDER,
+):
     """The ``metrics.slip`` block of a physics run's summary.
 
     Parameters
@@ -210,23 +231,26 @@ def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma, mu, link_l
         ``|F_t| / (mu F_n)`` (1 = on the cone).
     link_length : float
         The snake's L, m (the replay's kinematic model).
+    wheels, segments : sequence of str
+        The plant's wheel and segment names, as for :func:`slip_series`: the keys of ``wheels``
+        and ``axles``.
 
     Returns
     -------
     dict
     """
-    s = slip_series(log, layout, wheel_radius, mu)
+    s = slip_series(log, layout, wheel_radius, mu, wheels=wheels, segments=segments)
     col = layout.columns
     t = log[:, col["t"]][:, 0]
     speed_rms = float(np.sqrt(np.mean(s["speed"] ** 2)))
     scale = 100.0 / speed_rms if speed_rms > 0 else float("nan")
-    wheels = {}
-    for j, w in enumerate(WHEEL_ORDER):
+    per_wheel = {}
+    for j, w in enumerate(wheels):
         lat_rms, lat_p99 = _stats(s["lateral"][:, j])
         rol_rms, rol_p99 = _stats(s["rolling"][:, j])
         use = s["friction_use"][:, j]
         lifted = (~s["found"][:, j]) | (s["normal"][:, j] < _LIFTOFF_SHARE * wheel_static_load)
-        wheels[w] = {
+        per_wheel[w] = {
             "lateral_rms_m_s": lat_rms,
             "lateral_p99_m_s": lat_p99,
             "lateral_rms_pct": lat_rms * scale,
@@ -242,7 +266,7 @@ def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma, mu, link_l
             "liftoff_fraction": float(np.mean(lifted)),
         }
     axles = {}
-    for j, seg in enumerate(SEGMENT_ORDER):
+    for j, seg in enumerate(segments):
         rms, p99 = _stats(s["axle_lateral"][:, j])
         axles[seg] = {"lateral_rms_m_s": rms, "lateral_p99_m_s": p99, "lateral_rms_pct": rms * scale}
     g = log[:, col["g"]]
@@ -257,13 +281,13 @@ def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma, mu, link_l
     return {
         "samples": int(t.size),
         "speed_rms_m_s": speed_rms,
-        "wheels": wheels,
+        "wheels": per_wheel,
         "axles": axles,
-        "worst_wheel_lateral_rms_pct": max(w["lateral_rms_pct"] for w in wheels.values()),
-        "worst_wheel_rolling_rms_pct": max(w["rolling_rms_pct"] for w in wheels.values()),
+        "worst_wheel_lateral_rms_pct": max(w["lateral_rms_pct"] for w in per_wheel.values()),
+        "worst_wheel_rolling_rms_pct": max(w["rolling_rms_pct"] for w in per_wheel.values()),
         "lateral_rms_pct_all_wheels": float(np.sqrt(np.mean(lat_all**2))) * scale,
-        "liftoff_fraction_max": max(w["liftoff_fraction"] for w in wheels.values()),
-        "friction_use_max": max((w["friction_use_max"] or 0.0) for w in wheels.values()),
+        "liftoff_fraction_max": max(w["liftoff_fraction"] for w in per_wheel.values()),
+        "friction_use_max": max((w["friction_use_max"] or 0.0) for w in per_wheel.values()),
         "body_velocity_error_rms": {
             "v_l_m_s": float(np.sqrt(np.mean(dv[:, 0] ** 2))),
             "v_theta_rad_s": float(np.sqrt(np.mean(dv[:, 1] ** 2))),
@@ -280,7 +304,9 @@ def slip_summary(log, layout, wheel_radius, wheel_static_load, gamma, mu, link_l
     }
 
 
-def window_slip(log, layout, wheel_radius, wheel_static_load, mu, rows) -> list[dict | None]:
+def window_slip(
+    log, layout, wheel_radius, wheel_static_load, mu, rows, *, wheels=WHEEL_ORDER, segments=SEGMENT_ORDER
+) -> list[dict | None]:
     """The slip of each reference-table row: the ``slip`` block of ``metrics.windows[i]``.
 
     Parameters
@@ -296,6 +322,8 @@ def window_slip(log, layout, wheel_radius, wheel_static_load, mu, rows) -> list[
         Sliding friction coefficient, one for all wheels or one per wheel.
     rows : list of (float, float)
         The windows ``[t0, t1)``, s of plant time.
+    wheels, segments : sequence of str
+        The plant's wheel and segment names, as for :func:`slip_series`.
 
     Returns
     -------
@@ -306,7 +334,7 @@ def window_slip(log, layout, wheel_radius, wheel_static_load, mu, rows) -> list[
         own near-zero speed; ``friction_use_max`` (1 = on the cone; None if no wheel touched);
         ``liftoff_fraction_max`` (the worst wheel's share of the row's samples without load).
     """
-    s = slip_series(log, layout, wheel_radius, mu)
+    s = slip_series(log, layout, wheel_radius, mu, wheels=wheels, segments=segments)
     t = log[:, layout.columns["t"]][:, 0]
     speed_rms = float(np.sqrt(np.mean(s["speed"] ** 2))) if t.size else 0.0
     scale = 100.0 / speed_rms if speed_rms > 0 else float("nan")
@@ -364,9 +392,10 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
 
     Parameters
     ----------
-    plant : MujocoPlant
-        After the run (its slip log and lift-off counts, its wheels' friction coefficients
-        ``wheel_friction`` and its servos' torque limit ``force_limit``).
+    plant : Plant
+        A plant with a slip log (MuJoCo's), after the run: its slip log, its layout and lift-off
+        counts, its wheels' friction coefficients ``wheel_friction``, its servos' torque limit
+        ``force_limit``, and the wheel and segment names of its ``geometry``.
     command_stats : dict
         The statistics of the run's joint-rate commands over every control instant
         (:meth:`snakectl.analysis.metrics.OnlineMetrics.command_stats`).
@@ -393,8 +422,10 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
     log = plant.slip_log()
     spec = plant.spec
     mu = plant.wheel_friction
+    names = {"wheels": plant.geometry.wheels, "segments": plant.geometry.segments}
+    load = plant.weight_n / 6.0
     summary = slip_summary(
-        log, plant.layout, spec.wheel_radius, plant.weight_n / 6.0, plant.gamma, mu, spec.link_length
+        log, plant.layout, spec.wheel_radius, load, plant.gamma, mu, spec.link_length, **names
     )
     # lift-off from every physics step (the slip log may be sparser)
     lifted = plant.liftoff_fraction()
@@ -402,7 +433,7 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
         summary["wheels"][w]["liftoff_fraction_every_step"] = float(frac)
     summary["liftoff_fraction_max"] = max(summary["liftoff_fraction_max"], float(lifted.max()))
     summary["non_slip"] = non_slip_verdict(summary)
-    summary["windows"] = window_slip(log, plant.layout, spec.wheel_radius, plant.weight_n / 6.0, mu, rows)
+    summary["windows"] = window_slip(log, plant.layout, spec.wheel_radius, load, mu, rows, **names)
     force = log[:, plant.layout.columns["act_force"]]
     summary["actuators"] = {
         "command_saturated_fraction": command_stats["command_saturated_fraction"],
@@ -412,7 +443,7 @@ def physics_validation(plant, command_stats: dict, duration_s: float, record_rat
         "force_abs_max_n_m": float(np.abs(force).max()) if force.size else None,
         "rate_tracking_error_rms_rad_s": command_stats["rate_tracking_error_rms_rad_s"],
     }
-    series = slip_series(log, plant.layout, spec.wheel_radius, mu)
+    series = slip_series(log, plant.layout, spec.wheel_radius, mu, **names)
     col = plant.layout.columns
     t = log[:, col["t"]][:, 0]
     stride = max(1, round(t.size / max(1.0, duration_s * record_rate_hz)))

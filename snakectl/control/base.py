@@ -22,6 +22,8 @@ from typing import NamedTuple, Protocol, runtime_checkable
 import numpy as np
 from numba import types
 
+from snakectl.control.loop import ERROR, STEP, as_kernel, no_error
+
 _VEC = types.float64[::1]
 #: Signature of :attr:`ContinuousForm.rhs`: (x, g_r, v_r, eta_r, eta_r_dot, params, out, dx).
 CONTINUOUS_RHS = types.void(_VEC, _VEC, _VEC, _VEC, _VEC, _VEC, _VEC, _VEC)
@@ -129,6 +131,14 @@ class CompiledController:
         :attr:`~snakectl.reference.table.ReferenceSamples.ratio`). Empty: none.
     rate_base : ndarray
         Their values at ratio 1 (the controller's spec).
+    error : numba dispatcher, optional
+        ``error(meas, g_r, eta_r, params, state, z_out)``: the tracking error z of a measurement
+        at the current state, the state unchanged (what :meth:`Controller.error` computes), for a
+        loop whose controller reads a perturbed measurement; None: the controller has none.
+
+    ``step`` and ``error`` are compiled for the signatures of :mod:`snakectl.control.loop`
+    (``STEP``, ``ERROR``) on construction, if they were not already: the compiled loops take them
+    as first-class functions and stay cached on disk.
     """
 
     step: Callable
@@ -136,6 +146,23 @@ class CompiledController:
     state: np.ndarray
     rate_slots: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
     rate_base: np.ndarray = field(default_factory=lambda: np.empty(0))
+    error: Callable | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "step", as_kernel(self.step, STEP))
+        if self.error is not None:
+            object.__setattr__(self, "error", as_kernel(self.error, ERROR))
+
+    def law(self) -> tuple:
+        """The ``LAW`` record of :mod:`snakectl.control.loop` (its arrays, not copies)."""
+        return (
+            self.step,
+            no_error if self.error is None else self.error,
+            self.params,
+            self.state,
+            np.ascontiguousarray(self.rate_slots, dtype=np.int64),
+            np.ascontiguousarray(self.rate_base, dtype=float),
+        )
 
 
 @dataclass(frozen=True)

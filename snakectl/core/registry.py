@@ -1,10 +1,14 @@
-"""One registry of the components a scenario can name: plants, controllers, reference generators.
+"""One registry of the components of a run: plants, controllers, reference generators, metric terms.
 
 An entry is a type name, the pydantic spec that configures it (the scenario's ``plant:``,
 ``controller:`` or ``reference.generator:`` mapping, validated strictly) and a factory that
 builds the component from a validated spec. The scenario schema builds its unions from the
 entries, the CLI its ``--plant`` choices, and the error messages their lists of types, so a new
 component is one module and one :func:`register` call (``docs/extending.md``).
+
+Metric terms are not named by a scenario: every registered term that applies to a run is folded
+into its summary (:class:`snakectl.analysis.metrics.OnlineMetrics`), its spec built from its
+defaults.
 """
 
 from __future__ import annotations
@@ -15,8 +19,15 @@ from dataclasses import dataclass
 
 from snakectl.core.spec import Spec
 
-#: The kinds of component a scenario can name, with the scenario key that selects one.
-KINDS = {"plant": "plant", "controller": "controller", "generator": "reference.generator"}
+#: The kinds of component, with the scenario key that selects one (None: no key selects it; every
+#: registered metric term that applies to a run is folded into its summary).
+KINDS = {
+    "plant": "plant",
+    "controller": "controller",
+    "generator": "reference.generator",
+    "metric": None,
+    "perturbation": "perturbations",
+}
 
 
 @dataclass(frozen=True)
@@ -26,7 +37,7 @@ class Component:
     Attributes
     ----------
     kind : str
-        ``"plant"``, ``"controller"`` or ``"generator"``.
+        ``"plant"``, ``"controller"``, ``"generator"`` or ``"metric"``.
     type : str
         The value of the spec's ``type`` key that selects it.
     spec : type
@@ -35,7 +46,12 @@ class Component:
     factory : callable
         Builds the component from a validated spec. Plants: ``factory(spec, gamma)`` (gamma*,
         rad, places R_c on the body); controllers: ``factory(spec)``; generators:
-        ``factory(spec)`` returning the reference table rows.
+        ``factory(spec)`` returning the reference table rows; metric terms:
+        ``factory(spec, context)`` (a :class:`snakectl.analysis.metrics.MetricContext`) returning
+        the term (a :class:`snakectl.analysis.metrics.MetricTerm`), or None where it does not
+        apply to the run; perturbation terms (a key ``perturbations.NAME`` of a scenario, absent:
+        off): ``factory(spec, dt)`` returning the channel stages it adds
+        (:class:`snakectl.sim.channel.Stage`, control period dt in s).
     summary : str
         One line for listings and error messages.
     """
@@ -56,9 +72,10 @@ def register(kind: str, type: str, spec: type, factory: Callable, summary: str =
 
     Parameters
     ----------
-    kind : {"plant", "controller", "generator"}
+    kind : {"plant", "controller", "generator", "metric"}
     type : str
-        The type name scenarios use (``controller: {type: NAME, ...}``).
+        The type name scenarios use (``controller: {type: NAME, ...}``); a metric term's name is
+        that of its block in the summary (``metrics.NAME``) unless it is built in.
     spec : type
         Its pydantic settings model; must declare ``type: Literal[NAME]``.
     factory : callable
@@ -74,7 +91,8 @@ def register(kind: str, type: str, spec: type, factory: Callable, summary: str =
     ------
     ValueError
         On an unknown kind, a spec that is not a :class:`snakectl.core.spec.Spec`, a spec whose
-        ``type`` field does not accept the name, or a name already registered with another spec
+        ``type`` field does not accept the name, a metric spec that cannot be built from its
+        defaults (no scenario key configures it), or a name already registered with another spec
         (the same spec registered again is accepted).
     """
     global _version
@@ -85,6 +103,13 @@ def register(kind: str, type: str, spec: type, factory: Callable, summary: str =
     field = getattr(spec, "model_fields", {}).get("type")
     if field is None or getattr(field.annotation, "__args__", None) != (type,):
         raise ValueError(f"{spec.__name__} must declare the field type: Literal[{type!r}]")
+    if kind == "metric":
+        required = [n for n, f in spec.model_fields.items() if f.is_required()]
+        if required:
+            raise ValueError(
+                f"{spec.__name__}: every field of a metric term's spec needs a default (no scenario key "
+                f"sets it), and {', '.join(required)} has none"
+            )
     old = _ENTRIES[kind].get(type)
     same_class = old is not None and (old.spec.__module__, old.spec.__qualname__) == (
         spec.__module__,
@@ -104,8 +129,8 @@ def unregister(kind: str, type: str) -> None:
     Parameters
     ----------
     kind : str
-        ``"controller"``, ``"plant"`` or ``"generator"`` (a reference generator): the kind it was
-        registered as.
+        ``"controller"``, ``"plant"``, ``"generator"`` (a reference generator) or ``"metric"``:
+        the kind it was registered as.
     type : str
         The name scenarios give it (their ``type`` key).
 

@@ -5,7 +5,7 @@ The values are what ``summary.json`` says under ``stop_reason``.
 
 from __future__ import annotations
 
-from enum import StrEnum
+from enum import IntEnum, StrEnum
 from typing import NamedTuple
 
 
@@ -28,6 +28,32 @@ class StopReason(StrEnum):
     INTERRUPTED = "interrupted"
     #: SIGTERM (e.g. ``kill``, a job scheduler's time limit).
     TERMINATED = "terminated"
+
+
+class Status(IntEnum):
+    """What a compiled loop's kernel returns with the instants it ran: the one vocabulary of every
+    kernel (the zero-order-hold loops of both plants, the continuous loop, an instant alone).
+
+    The stops found on a sample (its shape, its command) keep that sample; those found inside a
+    hold (or an RK4 step) keep the sample the hold started from.
+    """
+
+    #: Go on: the instants asked for ran (or, from an instant alone, hold its command).
+    OK = 0
+    #: The run's last instant: recorded, and nothing to hold after it.
+    END = 1
+    #: On the sample: a joint within ``stop.singular_margin`` of +-pi, or the joints of each other.
+    NEAR_SINGULAR = 2
+    #: On the sample: the command is not finite.
+    NON_FINITE_COMMAND = 3
+    #: Inside the hold: the shape path met a singular shape (det A_phi = 0).
+    SINGULAR_IN_HOLD = 4
+    #: Inside the hold: the plant's state (or the closed loop's) became non-finite.
+    NON_FINITE_STATE = 5
+    #: Inside the hold: a segment of the physical snake tilted past its limit.
+    TIPPED = 6
+    #: Inside the hold: the physics slip log's block is full (grow it and go on).
+    LOG_FULL = 7
 
 
 class Stop(NamedTuple):
@@ -56,4 +82,4 @@ def interrupted_stop(t: float) -> Stop:
     return Stop(StopReason.INTERRUPTED, f"interrupted by the user at t = {t:.4f} s")
 
 
-__all__ = ["Stop", "StopReason", "interrupted_stop", "near_singular_stop", "non_finite_stop"]
+__all__ = ["Status", "Stop", "StopReason", "interrupted_stop", "near_singular_stop", "non_finite_stop"]

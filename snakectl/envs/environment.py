@@ -42,14 +42,6 @@ def _check(scen) -> None:
             "environment's policy is not known in advance.",
             "remove the governor: block (a per-row time_scale list keeps a varying clock).",
         )
-    if scen.channel() is not None:
-        raise ScenarioError(
-            path,
-            "perturbations",
-            "sensor, delay and actuator perturbations sit between the plant and snakectl's "
-            "controller; an environment's observations do not pass through them.",
-            "keep only the MuJoCo-side perturbations (pushes, payloads, friction, floor, torque limit).",
-        )
 
 
 def load(scenario=None, **overrides) -> control.Environment:
@@ -73,8 +65,8 @@ def load(scenario=None, **overrides) -> control.Environment:
     Raises
     ------
     ScenarioError
-        For a scenario the environment cannot run (not on MuJoCo, continuous-time, governed,
-        with sensor or actuator perturbations), or one ``snakectl validate`` refuses.
+        For a scenario the environment cannot run (not on MuJoCo, continuous-time, governed),
+        or one ``snakectl validate`` refuses.
     """
     scen = load_scenario(DEFAULT_SCENARIO if scenario is None else scenario, overrides)
     _check(scen)

@@ -70,10 +70,11 @@ class EpisodeLoop:
             state = np.full((m, STATE_SIZE), np.nan)
             ctrl = np.full((m, self.policy.signals.size), np.nan)
             tns = np.zeros(m, dtype=np.int64)
+            pert = self._perturbed_buffers(m)
             w0 = time.perf_counter()
             self._i = 0
             try:
-                done, why = self._chunk(cref, k0, n, state, ctrl, tns, progress)
+                done, why = self._chunk(cref, k0, n, state, ctrl, tns, progress, pert)
             except KeyboardInterrupt:  # Ctrl-C or SIGTERM: keep what was recorded, say where
                 done, why = self._i, interrupted_stop(float(cref.t[self._i]))
             except Exception:
@@ -82,7 +83,9 @@ class EpisodeLoop:
                 done, why = self._i, interrupted_stop(float(cref.t[self._i]))
             wall += time.perf_counter() - w0
             if done > 0:
-                chunk = RunResult.from_buffers(cref, state, ctrl, self.policy.signals, tns, done, why, wall)
+                chunk = RunResult.from_buffers(
+                    cref, state, ctrl, self.policy.signals, tns, done, why, wall, perturbed=pert
+                )
                 with signals.atomic():  # the sinks fold a chunk whole, or a signal waits for them
                     recorder(k0, chunk)
                     if on_chunk is not None:
@@ -90,6 +93,7 @@ class EpisodeLoop:
             k0 += done
         self.facts = {
             "policy": self.policy.name,
+            "seed": task.episode_seed,
             **self.policy.facts(),
             "return": self._return,
             "actions": self._actions,
@@ -97,11 +101,21 @@ class EpisodeLoop:
         result = recorder.result(why, wall)  # re-raises an interrupt that came before any sample
         return result, {**initial, **self.policy.initial}, env.physics.plant, self.policy.controller()
 
-    def _chunk(self, cref, k0, n, state, ctrl, tns, progress):
-        """The instants of one chunk; returns (samples recorded, stop or None). ``self._i`` is
-        the instant being run, for an interrupt."""
-        env, policy = self.env, self.policy
-        physics, margin, every = env.physics, env.task.margin, self._every
+    def _perturbed_buffers(self, m: int) -> dict | None:
+        """What a run through a perturbation channel keeps beside the truth (as the native loop)."""
+        if self.env.task.channel is None:
+            return None
+        out = {"measured": np.full((m, STATE_SIZE), np.nan), "applied": np.full((m, 2), np.nan)}
+        if "z" in self.policy.signals:
+            out["z_true"] = np.full((m, 5), np.nan)
+        return out
+
+    def _chunk(self, cref, k0, n, state, ctrl, tns, progress, pert=None):
+        """The instants of one chunk, by the rules of :mod:`snakectl.sim.instant` with the policy
+        in the controller's place; returns (samples recorded, stop or None). ``self._i`` is the
+        instant being run, for an interrupt."""
+        env, policy, task = self.env, self.policy, self.env.task
+        physics, margin, every = env.physics, task.margin, self._every
         m = cref.t.size
         for i in range(m):
             self._i = i
@@ -110,6 +124,11 @@ class EpisodeLoop:
             why = shape_stop(meas[M_PHI : M_PHI + 2], margin, float(cref.t[i]))
             if why is not None:
                 return i + 1, why
+            if pert is not None:
+                pert["measured"][i] = task.measured(physics)
+                if "z_true" in pert and hasattr(policy, "true_error"):
+                    z = policy.true_error()
+                    pert["z_true"][i] = np.nan if z is None else z
             c0 = time.perf_counter_ns()
             action = policy(self._ts.observation if self._observation_only else self._ts)
             tns[i] = time.perf_counter_ns() - c0
@@ -119,11 +138,15 @@ class EpisodeLoop:
                     "an action is the two joint-rate commands, shape (2,), rad/s"
                 )
             ctrl[i] = policy.output
-            if not math.isfinite(action[CMD] + action[CMD + 1]):
+            if not (math.isfinite(action[CMD]) and math.isfinite(action[CMD + 1])):
                 return i + 1, non_finite_stop(float(cref.t[i]))
             if k0 + i == n - 1:  # the run's last instant holds no command
+                if pert is not None:
+                    pert["applied"][i] = task.actuate(action[CMD : CMD + 2])
                 return i + 1, None
             self._ts = env.step(action)
+            if pert is not None:
+                pert["applied"][i] = task.applied
             self._return += float(self._ts.reward)
             self._actions += 1
             if physics.failure is not None:

@@ -19,7 +19,6 @@ from dm_control.mujoco import wrapper
 
 from snakectl.analysis.slip import slip_series
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, PlantError
-from snakectl.plants.mujoco.model import SEGMENTS, WHEELS
 
 _NO_COPY = (
     "a SnakePhysics cannot be copied or pickled: the plant's own state (its command filter, the "
@@ -123,22 +122,31 @@ class SnakePhysics(dm_mujoco.Physics):
         in (-pi, pi]), from the current qpos (``mj_kinematics``; the next step recomputes it)."""
         mujoco.mj_kinematics(self.model.ptr, self.data.ptr)
         out = {}
-        for seg, body in zip(SEGMENTS, self.plant.index.segment_body, strict=True):
+        index = self.plant.index
+        for seg, body in zip(index.segments, index.segment_body, strict=True):
             x, y = self.data.xpos[body][:2]
             r = self.data.xmat[body]
             out[seg] = np.array([x, y, np.arctan2(r[3], r[0])])
         return out
 
     def wheel_contacts(self) -> dict[str, dict]:
-        """Per wheel (:data:`~snakectl.plants.mujoco.model.WHEELS`): ``normal_n`` (its load, N),
+        """Per wheel (named as the plant names them, ``plant.geometry.wheels``): ``normal_n`` (its load, N),
         ``friction_use`` (|F_t| / (mu F_n), 1 on the friction cone, NaN without contact),
         ``force_n`` (3, N, world axes: the force of the floor on the wheel, zero without contact),
         ``lateral_slip_m_s`` and ``rolling_slip_m_s`` (velocity of the contact point across and
         along the wheel, m/s), as the slip log reads them (MuJoCo evaluates sensors at the start
         of the last physics step)."""
         plant = self.plant
+        wheels = plant.geometry.wheels
         row = plant.snapshot_row()[None, :]
-        s = slip_series(row, plant.layout, plant.spec.wheel_radius, plant.wheel_friction)
+        s = slip_series(
+            row,
+            plant.layout,
+            plant.spec.wheel_radius,
+            plant.wheel_friction,
+            wheels=wheels,
+            segments=plant.geometry.segments,
+        )
         return {
             w: {
                 "normal_n": float(s["normal"][0, j]),
@@ -147,7 +155,7 @@ class SnakePhysics(dm_mujoco.Physics):
                 "lateral_slip_m_s": float(s["lateral"][0, j]),
                 "rolling_slip_m_s": float(s["rolling"][0, j]),
             }
-            for j, w in enumerate(WHEELS)
+            for j, w in enumerate(wheels)
         }
 
 

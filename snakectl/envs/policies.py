@@ -159,16 +159,34 @@ class TFPolicy(Policy):
                     "the TF policy starts at an episode's first instant: call the environment's "
                     "reset() and then the policy at every step"
                 )
-            self.ctrl = task.scenario.build_controller()
-            obs0, _ = initial_observation(self.physics.plant, task.reference)
-            self.initial = self.ctrl.reset(obs0)
-            self._episode = task.episode
+            self._start()
         ratio = task.ratio()
         if ratio is not None:
             self.ctrl.rescale_time(ratio)
         self.output = self.ctrl.command(task.observation_of(self.physics), self.dt)
         self._last = key
         return self.output[CMD : CMD + 2].copy()
+
+    def _start(self) -> None:
+        """Restart the controller on the episode's first observation, as the native loop does
+        (what the sensors read at t = 0, through the episode's channel)."""
+        task = self.task
+        self.ctrl = task.scenario.build_controller()
+        obs0, _ = initial_observation(self.physics.plant, task.reference)
+        if task.channel is not None:
+            seen = task.measured(self.physics)
+            obs0 = obs0._replace(g=seen[0:3].copy(), phi=seen[3:5].copy(), phi_dot=seen[5:7].copy())
+        self.initial = self.ctrl.reset(obs0)
+        self._episode = task.episode
+
+    def true_error(self) -> np.ndarray | None:
+        """The tracking error z of the true state at the current instant, at the controller's
+        state before its command (what a native perturbed run records as ``z``); None without one."""
+        if self._episode != self.task.episode:
+            self._start()
+        if (self.task.episode, self.task.instant) == self._last:
+            raise RuntimeError("true_error() is asked before the policy's call at an instant")
+        return self.ctrl.error(self.task.observation_of(self.physics, true=True))
 
     def controller(self):
         return self.ctrl

@@ -33,7 +33,18 @@ Termination
     the physics fails or MuJoCo warns, an action is not finite, or the shape comes within
     ``stop.singular_margin`` of a singular one; discount 1 (a truncation) at the reference's end.
 
-Episodes are deterministic: a scenario has one initial state (``reset(seed)`` draws nothing).
+Perturbations
+    Every ``perturbations:`` entry of the scenario acts as in a native run: the observations are
+    what the sensors read (noise, bias, quantisation, a measurement delay: the channel's sensing
+    stages, :mod:`snakectl.sim.channel`), an action passes the actuation stages (a delay, rate and
+    slew limits) before the servos hold it, and the physical ones (per-wheel friction, payloads,
+    a floor, pushes, a torque limit) are in the model. The reward and the termination read the
+    true state. Each episode draws a new realisation of the random ones (sensor noise, wheel
+    frictions, a rough floor's heights) from its own seed: :attr:`Tracking.next_episode_seed` if
+    set (Gymnasium's ``reset(seed=...)`` sets it), else one drawn from the task's random state
+    (seeded with the scenario's ``seed`` unless ``random`` is given), so domain randomisation is
+    a scenario file. An episode of seed s under the TF policy is the native run of the scenario
+    with ``seed: s``, number for number.
 """
 
 from __future__ import annotations
@@ -92,7 +103,7 @@ class Tracking(base.Task):
     scenario : Scenario
         A validated MuJoCo scenario (:func:`snakectl.envs.load` checks it).
     random : int or numpy.random.RandomState, optional
-        The task draws nothing (a scenario is deterministic); kept for dm_control's interface.
+        Where the episodes' seeds are drawn from (default: the scenario's ``seed``).
 
     Attributes
     ----------
@@ -105,10 +116,20 @@ class Tracking(base.Task):
         The current control instant k (t = k dt).
     episode : int
         Episodes started so far.
+    next_episode_seed : int or None
+        The seed of the next episode's perturbations, used once (None: drawn).
+    episode_seed : int or None
+        The seed of the current episode.
+    channel : Channel or None
+        The current episode's perturbation channel (None: the identity).
     """
 
     def __init__(self, scenario, random=None):
-        super().__init__(random=random)
+        super().__init__(random=scenario.spec.seed if random is None else random)
+        self.next_episode_seed: int | None = None
+        self.episode_seed: int | None = None
+        self.channel = None
+        self._sensed = None  # ((episode, instant), what the sensors read then)
         self.scenario = scenario
         self.reference = scenario.reference()
         self.n_steps = scenario.n_steps
@@ -120,6 +141,8 @@ class Tracking(base.Task):
         self._chunk: ReferenceSamples | None = None
         self._k0 = 0
         self._cached = None
+        self._cached_seen = None
+        self.applied = np.zeros(2)
 
     # -- the reference on the control instants ------------------------------------------------
     def samples(self) -> tuple[ReferenceSamples, int]:
@@ -133,11 +156,35 @@ class Tracking(base.Task):
             self._k0, self._chunk = reference_chunk(self._stream, k, self.n_steps, self.dt)
         return self._chunk, k - self._k0
 
-    def observation_of(self, physics) -> Observation:
-        """What the native loop hands its controller at the current instant: the measurement
-        and the reference sample (the arrays are views, valid until the next step)."""
-        ref, i = self.samples()
+    def measured(self, physics) -> np.ndarray:
+        """What the sensors read at the current instant (the true measurement through the
+        channel's sensing stages, once per instant); the true measurement without a channel."""
         m = physics.measurement()
+        if self.channel is None:
+            return m
+        key = (self.episode, self.instant)
+        if self._sensed is None or self._sensed[0] != key:
+            seen = np.empty_like(m)
+            self.channel.measure(m, seen)
+            self._sensed = (key, seen)
+        return self._sensed[1]
+
+    def actuate(self, action) -> np.ndarray:
+        """The joint rates (rad/s) the actuators hold for the current instant's action: the
+        action through the channel's actuation stages (itself without a channel)."""
+        a = np.asarray(action, dtype=float)
+        if self.channel is None:
+            return a
+        u = np.empty(2)
+        self.channel.actuate(a, u)
+        return u
+
+    def observation_of(self, physics, true: bool = False) -> Observation:
+        """What the native loop hands its controller at the current instant: the measurement
+        (what the sensors read; ``true``: the true one) and the reference sample (the arrays are
+        views, valid until the next step)."""
+        ref, i = self.samples()
+        m = physics.measurement() if true else self.measured(physics)
         return Observation(
             float(ref.t[i]),
             m[M_G : M_G + 3],
@@ -158,12 +205,22 @@ class Tracking(base.Task):
     # -- dm_control's hooks ---------------------------------------------------------------------
     def initialize_episode(self, physics):
         scen = self.scenario
+        seed = self.next_episode_seed
+        self.next_episode_seed = None
+        self.episode_seed = int(self.random.randint(0, 2**31 - 1)) if seed is None else int(seed)
+        if hasattr(physics.plant, "redraw"):
+            physics.plant.redraw(self.episode_seed)
         physics.reset_snake(scen.spec.initial.g, scen.initial_phi())
+        self.channel = scen.channel(seed=self.episode_seed)
+        if self.channel is not None:
+            self.channel.start(physics.measurement())
         self.instant = 0
         self.episode += 1
         self._stream = self.reference.stream()
         self._chunk = None
         self._cached = None
+        self._cached_seen = None
+        self._sensed = None
         super().initialize_episode(physics)
 
     def action_spec(self, physics):
@@ -192,20 +249,27 @@ class Tracking(base.Task):
             )
         # not clipped: the plant's command filter gets the command as the native loop gives it,
         # and MuJoCo holds the actuators' ctrl within their range
-        physics.set_command(a)
+        self.applied = self.actuate(a)
+        physics.set_command(self.applied)
         # the instant the step ends at (not in after_step: base.Task calls that at a reset too)
         self.instant += 1
 
-    def _error(self, physics) -> tuple[Observation, np.ndarray]:
-        """The observation of the current instant and its pose error, computed once per instant."""
-        key = (self.episode, self.instant)
-        if self._cached is None or self._cached[0] != key:
-            obs = self.observation_of(physics)
-            self._cached = (key, obs, pose_error(obs.g, obs.g_r))
-        return self._cached[1], self._cached[2]
+    def _error(self, physics, true: bool = True) -> tuple[Observation, np.ndarray]:
+        """The observation of the current instant (true, or as the sensors read it) and its pose
+        error, computed once per instant."""
+        key = (self.episode, self.instant, true)
+        cache = self._cached if true else self._cached_seen
+        if cache is None or cache[0] != key:
+            obs = self.observation_of(physics, true=true)
+            cache = (key, obs, pose_error(obs.g, obs.g_r))
+            if true:
+                self._cached = cache
+            else:
+                self._cached_seen = cache
+        return cache[1], cache[2]
 
     def get_observation(self, physics):
-        obs, e = self._error(physics)
+        obs, e = self._error(physics, true=self.channel is None)
         applied, hold = physics.command_state()
         return {
             "pose_error": e.copy(),

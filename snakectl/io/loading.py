@@ -566,12 +566,6 @@ def check_semantics(scen: Scenario, plant_from_cli: bool = False) -> None:
             )
         elif spec.control_mode != "zoh":
             why = ("the governor runs the zero-order-hold loop only", "use control_mode: zoh")
-        elif not spec.perturbations.channel_is_null():
-            why = (
-                "a governed run is simulated twice (governed, then recorded on its clock), which sensor "
-                "noise, delays and actuator limits would make differ",
-                "leave perturbations' sensing, delay and actuator limits out of a governed scenario",
-            )
         elif gov.period_s < 1.0 / spec.control_rate_hz - 1e-12:
             why = (
                 f"governor.period_s = {gov.period_s:g} s is shorter than a control period",

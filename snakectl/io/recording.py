@@ -40,7 +40,6 @@ from scipy.spatial.transform import Rotation
 
 from snakectl.core import signals
 from snakectl.plants.base import Geometry
-from snakectl.plants.mujoco.spec import SEGMENTS, WHEELS
 
 #: The segments' colours: the materials of models/snake.xml, so that both drawings agree.
 _COLORS = {"tail": (89, 166, 89), "mid": (51, 115, 204), "head": (217, 89, 51)}
@@ -60,8 +59,8 @@ _JOINT = (_COLORS["head"], _COLORS["tail"])
 _JOINT_LIGHT = ((250, 180, 150), (175, 225, 175))
 _JOINT_MID = ((235, 135, 100), (130, 195, 130))
 _PAIR = [(31, 119, 220), (255, 127, 14)]
-#: One colour per wheel, in the order of WHEELS (tail, mid, head; left then right): its
-#: segment's hue, the right wheel lighter.
+#: One colour per wheel, in the order of the plant's wheels (``Geometry.wheels``: tail, mid, head;
+#: left then right): its segment's hue, the right wheel lighter.
 _WHEEL_COLORS = [
     _COLORS["tail"],
     (160, 215, 160),
@@ -174,7 +173,7 @@ def _log_segments(log: _Log, ts, gamma, geo: Geometry):
     lengths = {"tail": geo.link_length, "mid": 2.0 * geo.link_length, "head": geo.link_length}
     along_x = Rotation.from_euler("y", 90.0, degrees=True).as_quat()  # a capsule's axis is its z
     wheel_centres, wheel_yaws = [], []
-    for name in SEGMENTS:
+    for name in geo.segments:
         centre, yaw, axle = segs[name]
         log.rec.send_columns(
             f"world/snake/{name}",
@@ -194,7 +193,7 @@ def _log_segments(log: _Log, ts, gamma, geo: Geometry):
             ),
         )
         n = np.stack([-np.sin(yaw), np.cos(yaw)], axis=-1) * (geo.track / 2)
-        for side in (+1, -1):  # left, right: the order of WHEELS
+        for side in (+1, -1):  # left, right: the order of geo.wheels
             wheel_centres.append(axle + side * n)
             wheel_yaws.append(yaw)
     wc = np.stack(wheel_centres, axis=1)  # (n, 6, 2)
@@ -213,7 +212,7 @@ def _log_segments(log: _Log, ts, gamma, geo: Geometry):
             quaternions=quats,
             lengths=np.full(len(centres), geo.wheel_width),
             radii=np.full(len(centres), geo.wheel_radius),
-        ).partition(np.full(log.n, len(WHEELS))),
+        ).partition(np.full(log.n, len(geo.wheels))),
     )
 
 
@@ -394,21 +393,21 @@ _SLIP_VIEWS = (
 )
 
 
-def _log_slip(rec: rr.RecordingStream, ts, drawing=None):
+def _log_slip(rec: rr.RecordingStream, ts, wheels, drawing=None):
     """Per-wheel lateral slip, normal force and friction use of a physics run, one view each,
     and (with the scene's drawing) the MuJoCo bodies, contact arrows and the kinematic replay,
-    all on the slip log's own times, block by block."""
+    all on the slip log's own times, block by block; ``wheels`` names the per-wheel columns."""
     if "slip_t" not in ts:
         return None
     t = np.asarray(ts["slip_t"], float)
     keys = [k for k in ts if k.startswith("slip_") and len(ts[k]) == t.size]
-    physics = None if drawing is None or "slip_qpos" not in ts else _Physics(drawing)
+    physics = None if drawing is None or "slip_qpos" not in ts else _Physics(drawing, wheels)
     for a in range(0, t.size, BLOCK):
         part = {k: ts[k][a : a + BLOCK] for k in keys}
         log = _Log(rec, part["slip_t"], ts, first=a == 0)
         for key, entity, _ in _SLIP_VIEWS:
             log.scalars(f"plots/slip/{entity}", part[key])
-            log.static(f"plots/slip/{entity}", rr.SeriesLines(names=list(WHEELS), colors=_WHEEL_COLORS))
+            log.static(f"plots/slip/{entity}", rr.SeriesLines(names=list(wheels), colors=_WHEEL_COLORS))
         if physics is not None:
             physics.log(log, part)
         rec.flush()
@@ -432,14 +431,14 @@ class _Physics:
 
     ENTITY = "world/physics"
 
-    def __init__(self, drawing):
+    def __init__(self, drawing, wheels):
         import mujoco
 
         self.drawing = drawing
         self.model = mujoco.MjModel.from_xml_string(drawing.xml)
         self.data = mujoco.MjData(self.model)
         self.wheel_bodies = [
-            mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{w}") for w in WHEELS
+            mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{w}") for w in wheels
         ]
         self.tree = None
         self.model_name = None
@@ -485,7 +484,7 @@ class _Physics:
                 columns=joint.compute_transform_columns(values, clamp=False),
             )
         # wheel centres from the logged qpos (forward kinematics of the same model)
-        centres = np.empty((log.n, len(WHEELS), 3))
+        centres = np.empty((log.n, len(self.wheel_bodies), 3))
         m, d = self.model, self.data
         for i in range(log.n):
             d.qpos[:] = qpos[i]
@@ -813,9 +812,10 @@ def write_recording(
     gamma : float
         gamma*, rad.
     geometry : Geometry
-        The plant's dimensions, m.
+        The plant's dimensions, m, and the names of its segments and wheels (the per-wheel
+        columns' labels).
     drawing : SceneDrawing, optional
-        A MuJoCo run's scene (:meth:`~snakectl.plants.mujoco.plant.MujocoPlant.drawing`): its
+        A physics run's scene (``plant.drawing()``: its MJCF text, joint layout and terrain): its
         bodies are drawn from the logged qpos instead of the kinematic reconstruction.
     video : VideoResult, optional
         The run's MP4 (:func:`snakectl.io.video.render_video`), shown on ``sim_time``.
@@ -843,7 +843,7 @@ def write_recording(
         _log_rates(log, part)
         _log_transversality(log, part)
         rec.flush()  # the block is in the file: its memory is freed before the next is built
-    model_name = _log_slip(rec, ts, drawing if physics else None)
+    model_name = _log_slip(rec, ts, geometry.wheels, drawing if physics else None)
     _log_video(rec, video)
     rec.log("key", rr.TextDocument(_key(physics, ts), media_type=rr.MediaType.MARKDOWN), static=True)
     _log_properties(rec, summary, scenario_text)

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from snakectl.analysis.metrics import OnlineMetrics, heading_error, position_error
+from snakectl.analysis.metrics import MetricTermError, OnlineMetrics, heading_error, position_error
 from snakectl.analysis.slip import physics_validation
 from snakectl.core import signals
 from snakectl.core.stop import StopReason
@@ -110,7 +110,15 @@ def govern_scenario(scen: Scenario, on_period=None) -> None:
         seen[0] += log.shape[0]
         if not log.shape[0]:
             return None, None
-        series = slip_series(log, plant.layout, plant.spec.wheel_radius, plant.wheel_friction)
+        geo = plant.geometry
+        series = slip_series(
+            log,
+            plant.layout,
+            plant.spec.wheel_radius,
+            plant.wheel_friction,
+            wheels=geo.wheels,
+            segments=geo.segments,
+        )
         use, slip = series["friction_use"], float(np.abs(series["lateral"]).max())
         if np.isnan(use).any() or series["normal"].min() < floor:
             return math.inf, slip
@@ -130,6 +138,7 @@ def govern_scenario(scen: Scenario, on_period=None) -> None:
         measure,
         scen.spec.stop.singular_margin,
         on_period,
+        channel=scen.channel(),
     )
     scen.governed_clock = clock
     scen.governor_facts = {**facts, "wall_s": time.perf_counter() - w0}
@@ -609,6 +618,37 @@ def _stopped_while_writing(
     return RunOutcome(summary=summary, result=result, out_dir=out)
 
 
+def online_metrics(scen: Scenario, rows) -> OnlineMetrics:
+    """The metric terms of a run of the scenario, composed (:class:`OnlineMetrics`).
+
+    Parameters
+    ----------
+    scen : Scenario
+    rows : sequence of (t0, t1)
+        The rows of the reference table the run reaches, s.
+
+    Returns
+    -------
+    OnlineMetrics
+
+    Raises
+    ------
+    ScenarioError
+        A registered metric term (a plugin's) cannot be composed: bad input, not a traceback.
+    """
+    try:
+        return OnlineMetrics(
+            rows,
+            ctrl_limit=getattr(scen.spec.plant, "ctrl_limit", None),
+            pushes=[push.window(scen.dt) for push in scen.spec.perturbations.pushes],
+            dt=scen.dt,
+        )
+    except MetricTermError as exc:
+        raise ScenarioError(
+            str(scen.path), None, f"the metric term {exc.term!r} cannot be used: {exc.problem}", exc.fix
+        ) from None
+
+
 #: What a run writes besides its summary and time series (:func:`run_scenario`'s ``artifacts``).
 ARTIFACTS = ("all", "failed", "none")
 
@@ -689,12 +729,12 @@ def run_scenario(
         rows = [(a, min(b, scen.duration + scen.dt)) for a, b in scen.rows if a < scen.duration]
         # every control sample is folded into the metrics as the loop runs; only the recorded
         # ones are kept: memory follows outputs.record_rate_hz, not the duration
-        online = OnlineMetrics(
-            rows,
-            ctrl_limit=getattr(scen.spec.plant, "ctrl_limit", None),
-            pushes=[push.window(scen.dt) for push in scen.spec.perturbations.pushes],
-            dt=scen.dt,
-        )
+        try:
+            online = online_metrics(scen, rows)
+        except ScenarioError:
+            if new_folder and out.is_dir() and not any(out.iterdir()):
+                out.rmdir()
+            raise
         result, init, plant, controller = (simulate_scenario if loop is None else loop)(
             scen,
             progress=progress,
@@ -727,6 +767,8 @@ def run_scenario(
             for w in metrics["windows"]:
                 w["slip"] = by_row.get((w["t0"], w["t1"]))
             ts.update(slip_ts)
+        # a plugin's block follows every built-in key, slip included: those stay where they are
+        metrics.update({name: metrics.pop(name) for name in online.blocks})
         written.append(_write_timeseries(out, ts))
         if keep and scen.spec.outputs.figures:
             phase("figures")
@@ -930,6 +972,7 @@ __all__ = [
     "RUN_FILES",
     "RunOutcome",
     "build_plant",
+    "online_metrics",
     "prepare_run_folder",
     "record_stride",
     "run_scenario",

@@ -171,15 +171,16 @@ class Scenario:
             c = c.believing(length, None if gamma == self.gamma else gamma)
         return c
 
-    def channel(self):
+    def channel(self, seed: int | None = None):
         """The perturbation channel between plant and controller, or None when sensing, delays
-        and actuator limits are the identity (then the loop is exactly the unperturbed one)."""
+        and actuator limits are the identity (then the loop is exactly the unperturbed one).
+        ``seed``: of its random streams (default: the scenario's ``seed``)."""
         p = self.perturbations
         if p.channel_is_null():
             return None
         from snakectl.sim.channel import Channel
 
-        return Channel(p, self.dt, self.spec.seed)
+        return Channel(p, self.dt, self.spec.seed if seed is None else seed)
 
     def reference(self) -> Reference | ClockedReference:
         """The reference on the run's time axis, which traces the same path as the unscaled one

@@ -218,6 +218,18 @@ def component_union(kind: str):
     return Annotated[Union[members], Discriminator(_type_tag(DEFAULT_TYPES[kind]))]  # noqa: UP007
 
 
+def perturbation_model() -> type[PerturbationSpec]:
+    """The ``perturbations:`` block with a key for every registered perturbation term (a
+    plugin's; absent or null: off)."""
+    extra = {
+        e.type: (e.spec | None, Field(None, description=e.summary or e.spec.__doc__))
+        for e in registry.components("perturbation")
+    }
+    return create_model(
+        "PerturbationSpec", __base__=PerturbationSpec, __doc__=PerturbationSpec.__doc__, **extra
+    )
+
+
 @functools.cache
 def _build(version: int) -> type[BaseModel]:
     reference_spec = create_model(
@@ -233,6 +245,9 @@ def _build(version: int) -> type[BaseModel]:
     fields = {}
     for name, info in static.items():
         fields[name] = (info.annotation, info)
+        if name == "perturbations" and registry.components("perturbation"):
+            model = perturbation_model()
+            fields[name] = (model, Field(model(), description=info.description))
         if name == "time_scale":
             plant_default = registry.get("plant", DEFAULT_TYPES["plant"]).spec()
             ctrl_default = registry.get("controller", DEFAULT_TYPES["controller"]).spec()

@@ -70,11 +70,11 @@ def _render(xml, terrain, qpos, path, width, height, fps, camera, body, queue):
         import imageio_ffmpeg
         import mujoco
 
-        from snakectl.plants.mujoco.model import load_terrain
-
         model = mujoco.MjModel.from_xml_string(xml)
         if terrain is not None:
-            load_terrain(model, terrain)
+            # the MJCF text declares a rough floor's height field empty: the drawing's terrain
+            # writes its heights into the compiled model
+            terrain.load_into(model)
         model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
         model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
         data = mujoco.MjData(model)
@@ -116,7 +116,8 @@ def render_video(drawing, t_log, qpos_log, path, spec, t_end: float | None = Non
     Parameters
     ----------
     drawing : SceneDrawing
-        The scene (:meth:`~snakectl.plants.mujoco.plant.MujocoPlant.drawing`).
+        The scene (``plant.drawing()``): its MJCF text and its terrain, which writes a rough
+        floor's heights into the compiled model (``terrain.load_into``).
     t_log : ndarray, shape (n,)
         Times of the logged poses, s.
     qpos_log : ndarray, shape (n, nq)

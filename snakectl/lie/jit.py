@@ -25,6 +25,7 @@ import os
 import re
 import shutil
 import time
+import warnings
 from pathlib import Path
 
 import numba
@@ -101,6 +102,14 @@ def prune_caches(current: Path, keep: int = KEEP_CACHES, grace: float = CACHE_GR
 def _cache_dir() -> Path:
     return user_cache_dir() / f"numba-{kernel_source_hash()}"
 
+
+# the compiled loops take a controller's kernel and the channel's stages as first-class functions
+# (that is what keeps them cached on disk); numba calls the feature experimental at every typing
+warnings.filterwarnings(
+    "ignore",
+    message=".*First-class function type feature is experimental",
+    category=numba.NumbaExperimentalFeatureWarning,
+)
 
 if not numba.config.CACHE_DIR:
     numba.config.CACHE_DIR = str(_cache_dir())

@@ -37,10 +37,16 @@ M_G = STATE.slice("g").start
 M_PHI = STATE.slice("phi").start
 M_PHI_DOT = STATE.slice("phi_dot").start
 
+#: The three segments, tail to head: the order of every per-segment array a plant gives.
+SEGMENTS = ("tail", "mid", "head")
+#: The six wheels, tail to head and left before right on each axle: the order of every per-wheel
+#: array a plant gives (a slip log's, its contact facts, a recording's).
+WHEELS = ("tail_left", "tail_right", "mid_left", "mid_right", "head_left", "head_right")
+
 
 @dataclass(frozen=True)
 class Geometry:
-    """The snake's dimensions, for drawing it (figures, recordings), m.
+    """The snake's dimensions, for drawing it (figures, recordings), m, and the names of its parts.
 
     Attributes
     ----------
@@ -53,6 +59,11 @@ class Geometry:
         Distance between the two wheels of an axle.
     link_radius : float
         Radius of a segment drawn as a capsule.
+    segments : tuple of str
+        The segments' names, tail to head (:data:`SEGMENTS`).
+    wheels : tuple of str
+        The wheels' names, two per segment, left then right (:data:`WHEELS`): the order of the
+        plant's per-wheel arrays, which the analysis and the recording label with them.
     """
 
     link_length: float = 1.0
@@ -60,6 +71,8 @@ class Geometry:
     wheel_width: float = 0.04
     track: float = 0.3
     link_radius: float = 0.03
+    segments: tuple[str, ...] = SEGMENTS
+    wheels: tuple[str, ...] = WHEELS
 
 
 class PlantError(RuntimeError):
@@ -87,7 +100,8 @@ class Plant(Protocol):
 
     #: Short name written in summaries, e.g. ``"kinematic"``.
     name: str
-    #: The snake's dimensions, for drawing.
+    #: The snake's dimensions, for drawing, and the names of its segments and wheels: layers above
+    #: the plants label per-segment and per-wheel arrays with these, never with a plant module's own.
     geometry: Geometry
 
     def reset(self, g0: np.ndarray, phi0: np.ndarray) -> None:
@@ -113,9 +127,11 @@ __all__ = [
     "M_G",
     "M_PHI",
     "M_PHI_DOT",
+    "SEGMENTS",
     "STATE",
     "STATE_FIELDS",
     "STATE_SIZE",
+    "WHEELS",
     "Geometry",
     "Plant",
     "PlantError",

@@ -14,14 +14,18 @@ import math
 from typing import Annotated, ClassVar, Literal
 
 import numpy as np
+from numba import types
 from pydantic import Field
 
+from snakectl.control.loop import INSTANT, LOOP
 from snakectl.core.registry import register
 from snakectl.core.spec import Spec, bounded
-from snakectl.core.stop import StopReason
+from snakectl.core.stop import Status, Stop, StopReason
 from snakectl.kinematics.snake import det_A_phi
-from snakectl.lie.jit import jit
+from snakectl.lie.jit import jit, jit_signature
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Geometry, PlantError
+
+_V = types.float64[::1]
 
 #: |det A_phi| below this is treated as a singular shape.
 DET_FLOOR = 1e-9
@@ -151,6 +155,35 @@ def integrate_hold(state, u, dt, gamma, max_phi_step, link_length):
     return det_min
 
 
+@jit_signature(
+    types.UniTuple(types.int64, 2)(types.int64, types.int64, _V, _V, _V, types.FunctionType(INSTANT), LOOP)
+)
+def zoh_chunk(j0, j1, x, geo, clock, instant, loop):
+    """The zero-order-hold loop over the chunk rows j0 .. j1-1, compiled: at each instant the
+    state x is measured, the control instant ``instant`` (:mod:`snakectl.sim.instant`) runs on
+    ``loop`` and its joint rates are held for a period by :func:`integrate_hold`.
+
+    ``geo``: (gamma* rad, max_phi_step rad, L m, dt s); ``clock[0]``: the plant's time, s, moved
+    by dt a hold. Returns (rows recorded, :class:`~snakectl.core.stop.Status`)."""
+    work = loop[4]
+    meas, u = work[0], work[3]
+    for j in range(j0, j1):
+        meas[:] = x
+        code = instant(j, loop)
+        if code == Status.END:
+            return j + 1, Status.OK
+        if code != Status.OK:
+            return j + 1, code
+        det_min = integrate_hold(x, u, geo[3], geo[0], geo[1], geo[2])
+        clock[0] += geo[3]
+        if det_min < DET_FLOOR:
+            return j + 1, Status.SINGULAR_IN_HOLD
+        for i in range(x.size):
+            if not math.isfinite(x[i]):
+                return j + 1, Status.NON_FINITE_STATE
+    return j1, Status.OK
+
+
 class KinematicPlant:
     """The kinematic model (9)-(10) under a zero-order hold of the joint rates.
 
@@ -199,13 +232,52 @@ class KinematicPlant:
         )
         self.time += dt
         if det_min < DET_FLOOR:
-            raise PlantError(
+            raise self._error(Status.SINGULAR_IN_HOLD, dt)
+        if not np.all(np.isfinite(self._state)):
+            raise self._error(Status.NON_FINITE_STATE, dt)
+
+    def _error(self, code: Status, dt: float) -> PlantError:
+        if code == Status.SINGULAR_IN_HOLD:
+            return PlantError(
                 StopReason.SINGULAR_SHAPE,
                 f"the shape reached a singularity (det A_phi ~ 0) during t in "
                 f"[{self.time - dt:.4f}, {self.time:.4f}] s",
             )
-        if not np.all(np.isfinite(self._state)):
-            raise PlantError(StopReason.NON_FINITE, f"the state became non-finite at t = {self.time:.4f} s")
+        return PlantError(StopReason.NON_FINITE, f"the state became non-finite at t = {self.time:.4f} s")
+
+    def run_compiled(self, instant, loop: tuple, j: int, j1: int) -> tuple[int, Stop | None]:
+        """The zero-order-hold loop over the chunk rows j .. j1-1 in one kernel (:func:`zoh_chunk`):
+        the same instants, and the same numbers, as :meth:`observe` and :meth:`step` driven from
+        Python.
+
+        Parameters
+        ----------
+        instant : numba dispatcher
+            :func:`snakectl.sim.instant.control_instant`.
+        loop : tuple
+            The ``LOOP`` record (:mod:`snakectl.control.loop`) of the chunk.
+        j, j1 : int
+            First row to run, and the end of the rows.
+
+        Returns
+        -------
+        j_next : int
+            Rows recorded (the next to run).
+        code : Status
+            Why the kernel returned; a hold's own failure is also turned into a stop here.
+        stop : Stop or None
+            The plant's stop (a singular shape inside a hold, a non-finite state), else None.
+        """
+        dt = loop[5][0]
+        geo = np.array([self.gamma, self.max_phi_step, self.link_length, dt])
+        clock = np.array([self.time])
+        j_new, code = zoh_chunk(j, j1, self._state, geo, clock, instant, loop)
+        self.time = float(clock[0])
+        code = Status(code)
+        if code in (Status.SINGULAR_IN_HOLD, Status.NON_FINITE_STATE):
+            exc = self._error(code, dt)
+            return j_new, code, Stop(exc.reason, str(exc))
+        return j_new, code, None
 
 
 register(

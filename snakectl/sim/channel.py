@@ -2,9 +2,12 @@
 that saturate, and a controller whose model of the snake is wrong.
 
 The scenario's ``perturbations:`` block (:class:`PerturbationSpec`) holds these, and the
-MuJoCo-only ones (:class:`~snakectl.plants.mujoco.perturbations.PhysicalPerturbations`) that
-the MuJoCo plant builds into its model. The zero-order-hold loop passes every measurement and
-every command through a :class:`Channel`; both plants therefore get the same perturbations.
+physical ones (:class:`~snakectl.plants.physical.PhysicalPerturbations`) that a contact-physics
+plant builds into its model. Every measurement and every command of a zero-order-hold loop
+passes through a :class:`Channel`: compiled stages (:data:`snakectl.control.loop.STAGE`) that
+the control instant runs (:mod:`snakectl.sim.instant`), so both plants, the compiled loops and
+the Python one, an environment and the governor all get the same perturbations. Each key of the
+block is a perturbation term (:mod:`snakectl.sim.terms`): its spec and the stages it adds.
 
 At control instant k, with true measurement ``m_k`` and controller output ``c_k``:
 
@@ -24,16 +27,20 @@ a whole number of them.
 from __future__ import annotations
 
 import math
-from collections import deque
+from dataclasses import dataclass
 from typing import Annotated
 
 import numpy as np
 from pydantic import Field, model_validator
 
+from snakectl.control.loop import N_SLOTS, STAGE, identity_stage
+from snakectl.core import registry
 from snakectl.core.rng import stream
 from snakectl.core.spec import Spec, Vec2, bounded
+from snakectl.lie.jit import jit_signature
 from snakectl.plants.base import M_PHI, STATE_SIZE
 from snakectl.plants.mujoco.perturbations import FloorSpec, PayloadSpec, PhysicalPerturbations, PushSpec
+from snakectl.sim.instant import run_side
 
 _NonNeg = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
 #: A joint quantity: one value for both joints, or one per joint.
@@ -184,12 +191,23 @@ class PerturbationSpec(Spec):
 
     def draws_from_seed(self) -> bool:
         """Whether any part of the block is random (two seeds give two different runs)."""
-        return bool(np.any(self.sensor_noise.std.vector())) or self.physical().draws_from_seed()
+        drawn = any(getattr(value, "draws_from_seed", lambda: False)() for _, value in self.terms())
+        return drawn or bool(np.any(self.sensor_noise.std.vector())) or self.physical().draws_from_seed()
+
+    def terms(self) -> list[tuple[str, object]]:
+        """The registered perturbation terms that are set in this block: (name, spec) pairs."""
+        out = []
+        for entry in registry.components("perturbation"):
+            value = getattr(self, entry.type, None)
+            if value is not None:
+                out.append((entry.type, value))
+        return out
 
     def channel_is_null(self) -> bool:
-        """Whether sensing, delays and actuator rate limits are all the identity."""
+        """Whether sensing, delays and actuator rate limits are all the identity (and no
+        perturbation term of a plugin is set)."""
         n, a = self.sensor_noise, self.actuator
-        return (
+        return not self.terms() and (
             not np.any(n.std.vector())
             and not np.any(n.bias.vector())
             and n.phi_resolution is None
@@ -215,6 +233,167 @@ def delay_periods(delay_s: float, dt: float) -> int | None:
     return k if abs(k * dt - delay_s) <= 1e-9 * max(1.0, delay_s) else None
 
 
+# -- the built-in stages ----------------------------------------------------------------------
+
+
+@jit_signature(STAGE)
+def sensor_stage(k, params, state, draws, x):
+    """``s = m + b + sigma n`` (n: the instant's draws, none when noiseless), then the joint
+    angles rounded to multiples of the resolution. params: bias (7), std (7), resolution (0: none)."""
+    for i in range(STATE_SIZE):
+        x[i] = x[i] + params[i]
+    if draws.size:
+        for i in range(STATE_SIZE):
+            x[i] += params[STATE_SIZE + i] * draws[i]
+    q = params[2 * STATE_SIZE]
+    if q > 0.0:
+        for i in range(M_PHI, M_PHI + 2):
+            x[i] = np.rint(x[i] / q) * q
+
+
+@jit_signature(STAGE)
+def delay_stage(k, params, state, draws, x):
+    """An exact FIFO of d periods (state: d + 1 slots of x): x becomes the value it had d instants
+    ago. params[0] = 1: before t = 0 it held the value at t = 0 (a measurement of the snake at
+    rest); 0: it held zeros (no command was sent)."""
+    n = x.size
+    slots = state.size // n
+    if k == 0 and params[0] != 0.0:
+        for s in range(slots):
+            state[s * n : (s + 1) * n] = x
+    w = (k % slots) * n
+    state[w : w + n] = x
+    r = ((k + 1) % slots) * n
+    x[:] = state[r : r + n]
+
+
+@jit_signature(STAGE)
+def limit_stage(k, params, state, draws, x):
+    """Slew limit against the last applied rates (state), then saturation: params (largest change
+    per period, rad/s; rate limit, rad/s), either inf for none."""
+    step, rate = params[0], params[1]
+    for i in range(2):
+        v = x[i]
+        up = state[i]
+        if abs(v - up) > step:  # (within the limits the command passes exactly)
+            v = up + math.copysign(step, v - up)
+            while abs(v - up) > step:  # the sum's rounding: back off by ulps
+                v = np.nextafter(v, up)
+        state[i] = min(max(v, -rate), rate)
+        x[i] = state[i]
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One compiled stage of the channel, as a perturbation term builds it.
+
+    Attributes
+    ----------
+    side : {"sensing", "actuation"}
+        On the measurement the controller reads (7 values, layout
+        :data:`snakectl.plants.base.STATE`) or on the joint rates the actuators hold (2, rad/s).
+    kernel : numba dispatcher
+        Compiled for :data:`snakectl.control.loop.STAGE`: ``kernel(k, params, state, draws, x)``.
+    params : ndarray
+        Its constants.
+    state : ndarray
+        Its state at the start of a run (copied at every start); float64, may be empty.
+    order : float
+        Where it acts on its side: ascending (the built-in sensing stages sit at 10, the
+        measurement delay at 90; on the actuation side the delay at 10, the limits at 90).
+    draws : int
+        Standard normal draws it takes per control instant, from the seed's stream ``stream``.
+    stream : str
+        The name of its random stream (:func:`snakectl.core.rng.stream`).
+    """
+
+    side: str
+    kernel: object
+    params: np.ndarray
+    state: np.ndarray
+    order: float = 50.0
+    draws: int = 0
+    stream: str = ""
+
+
+def builtin_stages(spec: PerturbationSpec, dt: float) -> list[Stage]:
+    """The stages of the built-in sensing, delay and actuator keys (none for identities)."""
+    out = []
+    n = spec.sensor_noise
+    std, bias = n.std.vector(), n.bias.vector()
+    if np.any(std) or np.any(bias) or n.phi_resolution is not None:
+        q = 0.0 if n.phi_resolution is None else float(n.phi_resolution)
+        params = np.concatenate([bias, std, [q]])
+        draws = STATE_SIZE if np.any(std) else 0
+        out.append(Stage("sensing", sensor_stage, params, np.empty(0), 10.0, draws, "sensor_noise"))
+    dm = delay_periods(spec.delay.measurement_s, dt)
+    da = delay_periods(spec.delay.actuation_s, dt)
+    if dm is None or da is None:
+        raise ValueError("delays must be whole numbers of control periods")
+    if dm:
+        out.append(Stage("sensing", delay_stage, np.ones(1), np.zeros((dm + 1) * STATE_SIZE), 90.0))
+    if da:
+        out.append(Stage("actuation", delay_stage, np.zeros(1), np.zeros((da + 1) * 2), 10.0))
+    a = spec.actuator
+    if a.rate_limit_rad_s is not None or a.slew_limit_rad_s2 is not None:
+        rate = math.inf if a.rate_limit_rad_s is None else float(a.rate_limit_rad_s)
+        step = math.inf if a.slew_limit_rad_s2 is None else _step_limit(a.slew_limit_rad_s2, dt)
+        out.append(Stage("actuation", limit_stage, np.array([step, rate]), np.zeros(2), 90.0))
+    return out
+
+
+_NO_DRAWS = np.empty((0, 0))
+_EMPTY = np.empty(0)
+
+
+class _Side:
+    """The stages of one side, their states and random streams during a run."""
+
+    def __init__(self, stages: list[Stage], seed: int):
+        if len(stages) > N_SLOTS:
+            raise ValueError(f"at most {N_SLOTS} channel stages a side; this scenario has {len(stages)}")
+        self.stages = sorted(stages, key=lambda s: s.order)
+        self.seed = int(seed)
+        self.start()
+
+    def start(self) -> None:
+        self.states = [np.array(s.state, dtype=float) for s in self.stages]
+        self._rngs = [stream(self.seed, s.stream) if s.draws else None for s in self.stages]
+        self._drawn = [np.empty((0, s.draws)) for s in self.stages]  # rows of the instants from _from
+        self._from = 0
+
+    def draws(self, k0: int, m: int) -> list[np.ndarray]:
+        """Each stage's draws of the instants k0 .. k0 + m - 1 (drawn in instant order, once)."""
+        out = []
+        for i, (s, rng) in enumerate(zip(self.stages, self._rngs, strict=True)):
+            if rng is None:
+                out.append(np.empty((m, 0)))
+                continue
+            have = self._drawn[i]
+            lo = k0 - self._from  # rows of `have` before k0 are not wanted any more
+            keep = have[max(0, lo) :]
+            need = k0 + m - (self._from + have.shape[0])
+            if need > 0:
+                keep = np.concatenate([keep, rng.standard_normal((need, s.draws))])
+            out.append(np.ascontiguousarray(keep[:m]))
+            self._drawn[i] = keep
+        self._from = k0
+        return out
+
+    def record(self, draws: list[np.ndarray], states=None) -> tuple:
+        """The ``SIDE`` record (:mod:`snakectl.control.loop`) with these draws."""
+        n = len(self.stages)
+        states = self.states if states is None else states
+        pad = N_SLOTS - n
+        return (
+            n,
+            tuple(s.kernel for s in self.stages) + (identity_stage,) * pad,
+            tuple(s.params for s in self.stages) + (_EMPTY,) * pad,
+            tuple(states) + (_EMPTY,) * pad,
+            tuple(draws) + (_NO_DRAWS,) * pad,
+        )
+
+
 class Channel:
     """The sensors, delays and actuators between the plant and the controller (module docstring).
 
@@ -224,7 +403,9 @@ class Channel:
     dt : float
         Control period, s.
     seed : int
-        The scenario's seed (the sensor noise's stream).
+        The scenario's seed (each stage's random stream).
+    stages : list of Stage, optional
+        Further stages (perturbation terms of plugins); the built-in keys' are made from ``spec``.
 
     Attributes
     ----------
@@ -232,68 +413,65 @@ class Channel:
         The delays, control periods.
     """
 
-    def __init__(self, spec: PerturbationSpec, dt: float, seed: int):
-        noise = spec.sensor_noise
-        self.std = noise.std.vector()
-        self.bias = noise.bias.vector()
-        self.resolution = noise.phi_resolution
-        self._noisy = bool(np.any(self.std))
-        dm = delay_periods(spec.delay.measurement_s, dt)
-        da = delay_periods(spec.delay.actuation_s, dt)
-        if dm is None or da is None:
-            raise ValueError("delays must be whole numbers of control periods")
-        self.measurement_periods, self.actuation_periods = dm, da
-        a = spec.actuator
-        self.rate_limit = math.inf if a.rate_limit_rad_s is None else float(a.rate_limit_rad_s)
-        self.step_limit = math.inf if a.slew_limit_rad_s2 is None else _step_limit(a.slew_limit_rad_s2, dt)
-        self._rng = stream(seed, "sensor_noise")
-        self._sensed: deque[np.ndarray] = deque()
-        self._commands: deque[np.ndarray] = deque()
-        self._applied = np.zeros(2)
-        self._seen = np.empty(STATE_SIZE)
-
-    def _sense(self, true: np.ndarray) -> np.ndarray:
-        s = true + self.bias
-        if self._noisy:
-            s += self.std * self._rng.standard_normal(STATE_SIZE)
-        if self.resolution is not None:
-            q = self.resolution
-            s[M_PHI : M_PHI + 2] = np.round(s[M_PHI : M_PHI + 2] / q) * q
-        return s
+    def __init__(self, spec: PerturbationSpec, dt: float, seed: int, stages: list[Stage] | None = None):
+        every = builtin_stages(spec, dt) + list(stages or [])
+        for name, value in spec.terms():
+            every += list(registry.get("perturbation", name).factory(value, dt))
+        self.measurement_periods = delay_periods(spec.delay.measurement_s, dt)
+        self.actuation_periods = delay_periods(spec.delay.actuation_s, dt)
+        self.sensing = _Side([s for s in every if s.side == "sensing"], seed)
+        self.actuation = _Side([s for s in every if s.side == "actuation"], seed)
+        self._k = 0
+        self._chunk = None  # (k0, m, sensing record, actuation record)
 
     def start(self, true0: np.ndarray) -> np.ndarray:
-        """Sense the state at t = 0 (the controller's reset reads it); fill the FIFOs with what
-        they held at rest before t = 0. Returns the measurement the controller sees at t = 0."""
-        s0 = self._sense(np.asarray(true0, float))
-        self._sensed = deque([s0] * (self.measurement_periods + 1), maxlen=self.measurement_periods + 1)
-        self._commands = deque([np.zeros(2)] * self.actuation_periods, maxlen=self.actuation_periods + 1)
-        self._applied = np.zeros(2)
-        self._started = False
-        return s0.copy()
+        """Start a run: the stages' states and streams anew. Returns what the sensors read at
+        t = 0 (the controller's reset reads it), without moving any stage's state: the run's
+        instant 0 senses it again, from the same draws."""
+        self.sensing.start()
+        self.actuation.start()
+        self._k = 0
+        self._chunk = None
+        draws = self.sensing.draws(0, 1)
+        copies = [s.copy() for s in self.sensing.states]
+        seen = np.array(true0, dtype=float)
+        run_side(self.sensing.record(draws, copies), 0, 0, seen)
+        return seen
+
+    def records(self, k0: int, m: int) -> tuple:
+        """The ``CHANNEL`` record of the instants k0 .. k0 + m - 1 (:mod:`snakectl.control.loop`)."""
+        rec = (
+            self.sensing.record(self.sensing.draws(k0, m)),
+            self.actuation.record(self.actuation.draws(k0, m)),
+        )
+        self._chunk = (k0, m, *rec)
+        return rec
+
+    def _records_for(self, k: int) -> tuple[int, tuple, tuple]:
+        c = self._chunk
+        if c is None or not c[0] <= k < c[0] + c[1]:
+            self.records(k, _PY_CHUNK)
+            c = self._chunk
+        return k - c[0], c[2], c[3]
 
     def measure(self, true: np.ndarray, out: np.ndarray) -> None:
-        """The measurement the controller reads at this instant, written into ``out``; the
-        instant's true measurement ``true`` enters the FIFO (the first call is t = 0's, already
-        sensed by :meth:`start`)."""
-        if self._started:
-            self._sensed.append(self._sense(true))
-        self._started = True
-        out[:] = self._sensed[0]
+        """The measurement the controller reads at the next instant, written into ``out``, for
+        the instant's true measurement ``true`` (instants counted from :meth:`start`)."""
+        j, sensing, _ = self._records_for(self._k)
+        out[:] = true
+        run_side(sensing, self._k, j, out)
 
     def actuate(self, command: np.ndarray, out: np.ndarray) -> None:
         """The joint rates the actuators apply at this instant (rad/s), written into ``out``, for
-        the controller's ``command`` of this instant."""
-        self._commands.append(np.array(command, dtype=float))
-        c = self._commands.popleft()
-        u = self._applied
-        for i in range(2):
-            v = c[i]
-            if abs(v - u[i]) > self.step_limit:  # (within the limits the command passes exactly)
-                v = u[i] + math.copysign(self.step_limit, v - u[i])
-                while abs(v - u[i]) > self.step_limit:  # the sum's rounding: back off by ulps
-                    v = math.nextafter(v, u[i])
-            u[i] = min(max(v, -self.rate_limit), self.rate_limit)
-        out[:] = u
+        the controller's ``command`` of this instant; the instant ends here."""
+        j, _, actuation = self._records_for(self._k)
+        out[:] = command
+        run_side(actuation, self._k, j, out)
+        self._k += 1
+
+
+#: Instants per block of draws for a caller that goes instant by instant (:meth:`Channel.measure`).
+_PY_CHUNK = 4096
 
 
 __all__ = [
@@ -305,5 +483,7 @@ __all__ = [
     "NoiseStdSpec",
     "PerturbationSpec",
     "SensorNoiseSpec",
+    "Stage",
+    "builtin_stages",
     "delay_periods",
 ]

@@ -19,19 +19,17 @@ from numba import types
 
 from snakectl.control.base import CMD, CONTINUOUS_PROJECT, CONTINUOUS_RHS, ContinuousForm
 from snakectl.core import signals as stop_signals
-from snakectl.core.stop import StopReason
+from snakectl.core.stop import Status, StopReason
 from snakectl.kinematics.snake import det_A_phi, near_singular
 from snakectl.lie.jit import jit_signature
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE
 from snakectl.plants.kinematic import DET_FLOOR
 from snakectl.reference.table import Reference
+from snakectl.sim.instant import ON_SAMPLE
 from snakectl.sim.record import CHUNK, Recorder
 from snakectl.sim.result import RunResult
 from snakectl.sim.stop import Stop, StopSpec, interrupted_stop
 
-# status of a kernel call: the stops found on a sample (its shape, its command) keep that sample;
-# those found inside a step (its last stage's shape, its end point) end the run after the last one
-_OK, _NEAR_SINGULAR, _NON_FINITE, _SINGULAR_IN_STEP, _NON_FINITE_IN_STEP = 0, 1, 2, 3, 4
 #: Steps per call of the compiled kernel (the loop returns to Python between calls for the
 #: progress bar and Ctrl-C).
 _KERNEL_STEPS = 2000
@@ -41,23 +39,22 @@ _X_G, _X_PHI, _X_CTRL = 0, 3, 5
 
 _VEC = types.float64[::1]
 _MAT = types.float64[:, ::1]
+#: (rhs, project, params, rate_slots, rate_base): the controller's closed loop.
+_LAW = types.Tuple(
+    (
+        types.FunctionType(CONTINUOUS_RHS),
+        types.FunctionType(CONTINUOUS_PROJECT),
+        _VEC,
+        types.int64[::1],
+        _VEC,
+    )
+)
+#: (g_r, v_r, eta_r, eta_r_dot, ratio) on one grid.
+_GRID = types.Tuple((_MAT, _MAT, _MAT, _MAT, _VEC))
+#: (dt s, margin rad, n_hold).
+_SCALARS = types.Tuple((types.float64, types.float64, types.int64))
 _CHUNK_SIGNATURE = types.UniTuple(types.int64, 2)(
-    types.FunctionType(CONTINUOUS_RHS),
-    types.FunctionType(CONTINUOUS_PROJECT),
-    _VEC,
-    types.int64,
-    types.int64,
-    types.float64,
-    *([_MAT] * 8),
-    _VEC,
-    _VEC,
-    types.int64[::1],
-    _VEC,
-    _VEC,
-    types.float64,
-    types.int64,
-    _MAT,
-    _MAT,
+    _LAW, _VEC, types.int64, types.int64, _GRID, _GRID, types.UniTuple(_MAT, 2), _SCALARS
 )
 
 
@@ -69,40 +66,21 @@ def _set_rates(cp, slots, base, ratio):
 
 
 @jit_signature(_CHUNK_SIGNATURE)
-def _run_chunk(
-    rhs,
-    project,
-    X,
-    k0,
-    k1,
-    dt,
-    G,
-    V,
-    E,
-    ED,
-    GL,
-    VL,
-    EL,
-    EDL,
-    RH,
-    RL,
-    slots,
-    base,
-    cp,
-    margin,
-    n_hold,
-    state_out,
-    ctrl_out,
-):
+def _run_chunk(law, X, k0, k1, half, left, out_arrays, sc):
     """RK4 steps k0 .. k1-1 of a chunk (indices local to it); returns (samples fully recorded
-    so far, status).
+    so far, :class:`~snakectl.core.stop.Status`).
 
-    Reference arrays: (G, V, E, ED) on the chunk's half-step grid (index 2k = t_k, right
-    limits) and (GL, VL, EL, EDL) at the ends of its steps as left limits (index k = t_{k+1}),
-    for the last stage of each step. Step k is taken while ``k + 1 < n_hold`` (no step after
-    the run's last instant). ``RH``, ``RL``: the slow-down ratio on the same two grids; every
-    stage sets the law's rate entries ``cp[slots] = base / ratio`` of its time.
+    ``half``: the reference (g_r, v_r, eta_r, eta_r_dot, ratio) on the chunk's half-step grid
+    (index 2k = t_k, right limits); ``left``: at the ends of its steps as left limits (index k =
+    t_{k+1}), for the last stage of each step. Step k is taken while ``k + 1 < n_hold`` (no step
+    after the run's last instant); every stage sets the law's rate entries
+    ``params[slots] = base / ratio`` of its time. ``out_arrays``: (state_out, ctrl_out).
     """
+    rhs, project, cp, slots, base = law
+    G, V, E, ED, RH = half
+    GL, VL, EL, EDL, RL = left
+    state_out, ctrl_out = out_arrays
+    dt, margin, n_hold = sc
     nx = X.shape[0]
     out = np.empty(ctrl_out.shape[1])
     tmp = np.empty(ctrl_out.shape[1])
@@ -116,7 +94,7 @@ def _run_chunk(
         state_out[k, M_PHI : M_PHI + 2] = X[_X_PHI : _X_PHI + 2]
         if near_singular(X[_X_PHI], X[_X_PHI + 1], margin):
             state_out[k, M_PHI_DOT : M_PHI_DOT + 2] = np.nan
-            return k, _NEAR_SINGULAR
+            return k + 1, Status.NEAR_SINGULAR
         j = 2 * k
         _set_rates(cp, slots, base, RH[j])
         rhs(X, G[j], V[j], E[j], ED[j], cp, out, k1v)
@@ -124,9 +102,9 @@ def _run_chunk(
         state_out[k, M_PHI_DOT + 1] = out[CMD + 1]
         ctrl_out[k, :] = out
         if not np.all(np.isfinite(out)):
-            return k, _NON_FINITE
+            return k + 1, Status.NON_FINITE_COMMAND
         if k + 1 >= n_hold:
-            return k + 1, _OK
+            return k + 1, Status.OK
         Xs[:] = X + 0.5 * dt * k1v
         _set_rates(cp, slots, base, RH[j + 1])
         rhs(Xs, G[j + 1], V[j + 1], E[j + 1], ED[j + 1], cp, tmp, k2v)
@@ -134,14 +112,14 @@ def _run_chunk(
         rhs(Xs, G[j + 1], V[j + 1], E[j + 1], ED[j + 1], cp, tmp, k3v)
         Xs[:] = X + dt * k3v
         if abs(det_A_phi(Xs[_X_PHI : _X_PHI + 2])) < DET_FLOOR:
-            return k + 1, _SINGULAR_IN_STEP
+            return k + 1, Status.SINGULAR_IN_HOLD
         _set_rates(cp, slots, base, RL[k])
         rhs(Xs, GL[k], VL[k], EL[k], EDL[k], cp, tmp, k4v)
         X[:] = X + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
         project(X)
         if not np.all(np.isfinite(X)):
-            return k + 1, _NON_FINITE_IN_STEP
-    return k1, _OK
+            return k + 1, Status.NON_FINITE_STATE
+    return k1, Status.OK
 
 
 def _ratio(samples) -> np.ndarray:
@@ -198,6 +176,7 @@ def run_continuous(
     half = reference.stream()
     left = reference.stream(limit="left")
     X = np.concatenate([np.asarray(g0, float), np.asarray(phi0, float), form.state])
+    law = (form.rhs, form.project, form.params, form.rate_slots, form.rate_base)
     recorder = Recorder(record_stride, n_steps)
     margin = stop.singular_margin
     why = None
@@ -223,44 +202,23 @@ def run_continuous(
             state = np.full((m, STATE_SIZE), np.nan)
             ctrl = np.full((m, signals.size), np.nan)
             tns = np.zeros(m, dtype=np.int64)
+            sc = (float(dt), float(margin), m if final else m + 1)
             wall0 = time.perf_counter()
             k = 0
-            code = _OK
+            code = Status.OK
             try:
                 while k < m:
                     kc = min(m, k + _KERNEL_STEPS)
                     c0 = time.perf_counter_ns()
                     k_new, code = _run_chunk(
-                        form.rhs,
-                        form.project,
-                        X,
-                        k,
-                        kc,
-                        dt,
-                        G,
-                        V,
-                        E,
-                        ED,
-                        GL,
-                        VL,
-                        EL,
-                        EDL,
-                        RH,
-                        RL,
-                        form.rate_slots,
-                        form.rate_base,
-                        form.params,
-                        margin,
-                        m if final else m + 1,
-                        state,
-                        ctrl,
+                        law, X, k, kc, (G, V, E, ED, RH), (GL, VL, EL, EDL, RL), (state, ctrl), sc
                     )
                     tns[k:k_new] = int((time.perf_counter_ns() - c0) / max(1, 4 * (k_new - k)))
                     k = k_new
                     if progress is not None:
                         progress(k0 + k, n_steps)
                     stop_signals.raise_if_received(heard)
-                    if code != _OK or k < kc:
+                    if code != Status.OK or k < kc:
                         break
             except KeyboardInterrupt:
                 why = interrupted_stop((k0 + k) * dt)
@@ -270,15 +228,15 @@ def run_continuous(
                 why = interrupted_stop((k0 + k) * dt)  # the signal's exception, rewrapped on the way
             wall += time.perf_counter() - wall0
             t_stop = (k0 + k) * dt
-            if code in (_NEAR_SINGULAR, _SINGULAR_IN_STEP):
+            if code in ON_SAMPLE:
+                t_stop = (k0 + k - 1) * dt  # the sample the stop was found on, kept
+            if code in (Status.NEAR_SINGULAR, Status.SINGULAR_IN_HOLD):
                 why = Stop(
                     StopReason.NEAR_SINGULAR_SHAPE,
                     f"the shape came within {margin} rad of a singularity at t = {t_stop:.4f} s",
                 )
-            elif code in (_NON_FINITE, _NON_FINITE_IN_STEP):
+            elif code in (Status.NON_FINITE_COMMAND, Status.NON_FINITE_STATE):
                 why = Stop(StopReason.NON_FINITE, f"the closed loop became non-finite at t = {t_stop:.4f} s")
-            if code in (_NEAR_SINGULAR, _NON_FINITE) and k < m:
-                k += 1  # the sample the stop was detected on is kept
             with stop_signals.atomic():  # the sinks fold a chunk whole, or a signal waits for them
                 if k > 0:
                     chunk = RunResult.from_buffers(

@@ -32,8 +32,8 @@ from pydantic import Field
 
 from snakectl.core import signals
 from snakectl.core.spec import Spec, bounded
-from snakectl.plants.base import STATE_SIZE
 from snakectl.reference.clock import ClockedReference, ClockedStream, PiecewiseClock
+from snakectl.sim.zoh import CompiledLoop, initial_observation, run_chunk
 
 
 class GovernorSpec(Spec):
@@ -119,6 +119,7 @@ def govern(
     measure,
     margin: float,
     on_period=None,
+    channel=None,
 ):
     """Run the closed loop with the governor in it, period by period, and return its clock.
 
@@ -148,6 +149,9 @@ def govern(
     on_period : callable, optional
         ``on_period(k0, state, ctrl)`` after each period with its first instant and its
         measurements and controller outputs (the rows it ran).
+    channel : Channel, optional
+        The perturbation channel (started here); the recorded run restarts it from the same seed,
+        and its draws are those of the same instants, so both runs see the same perturbations.
 
     Returns
     -------
@@ -158,30 +162,26 @@ def govern(
         to ``end_tau``), ``periods_over_budget``, and ``stopped`` (the loop's stop message, if it
         stopped before ``end_tau``, or None).
     """
-    from snakectl.sim.run import initial_observation
-
     m = max(1, round(spec.period_s / dt))
     clock = PiecewiseClock(rows, s0)
     ref = ClockedReference(paper, clock, s0)
     gov = Governor(spec, s0, m * dt)
     clock.append(m * dt, s0)  # the first period, before anything was measured, at s0
-    obs, _ = initial_observation(plant, ref)
+    obs, _ = initial_observation(plant, ref, channel)
     controller.reset(obs)
-    kernel = controller.compiled()
+    loop = CompiledLoop(controller.compiled(), channel, controller.signals, dt, margin)
     stream = ClockedStream(ref)
-    width = controller.signals.size
-    state, ctrl = np.empty((m, STATE_SIZE)), np.empty((m, width))
+    tns = np.zeros(m, dtype=np.int64)
     j, over, stopped, t_stop = 0, 0, None, np.inf
     heard = len(signals.received())
     while True:
         signals.raise_if_received(heard)  # a stop signal ends the governing too
         samples = stream.sample(np.arange(j * m, (j + 1) * m) * dt)
-        k = 0
-        while k < m and stopped is None:
-            k, why = plant.run_compiled(kernel, samples, dt, margin, k, state, ctrl, False)
-            if why is not None:
-                stopped = why.message
-                t_stop = (j * m + k) * dt
+        record, state, ctrl, _ = loop.chunk(samples, j * m, final=False)
+        k, why = run_chunk(plant, record, tns)
+        if why is not None:
+            stopped = why.message
+            t_stop = (j * m + k) * dt
         if on_period is not None:
             on_period(j * m, state[:k], ctrl[:k])
         j += 1

@@ -2,44 +2,19 @@
 
 from __future__ import annotations
 
-import numpy as np
-
-from snakectl.control.base import Controller, Observation
-from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Plant
+from snakectl.control.base import Controller
+from snakectl.plants.base import M_G, M_PHI, Plant
 from snakectl.reference.clock import ClockedReference
 from snakectl.reference.table import Reference
 from snakectl.sim.channel import Channel
 from snakectl.sim.continuous import run_continuous
 from snakectl.sim.result import RunResult
 from snakectl.sim.stop import StopSpec
-from snakectl.sim.zoh import run_zoh
+from snakectl.sim.zoh import initial_observation, run_zoh
 
 #: ``zoh``: the command held over each control period; ``continuous``: the closed loop as one
 #: ODE integrated by RK4 (a controller with a continuous form, on the kinematic model).
 CONTROL_MODES = ("zoh", "continuous")
-
-
-def initial_observation(
-    plant: Plant, reference: Reference, channel: Channel | None = None
-) -> tuple[Observation, np.ndarray]:
-    """The observation at t = 0 of a reset plant (a MuJoCo snake has settled on its wheels and
-    may have moved a little), and the raw measurement; through ``channel`` (started here) if
-    given, the observation is what the controller's sensors read."""
-    meas = np.empty(STATE_SIZE)
-    plant.observe(meas)
-    seen = meas if channel is None else channel.start(meas)
-    r0 = reference.sample(np.zeros(1))
-    obs = Observation(
-        0.0,
-        seen[M_G : M_G + 3].copy(),
-        seen[M_PHI : M_PHI + 2].copy(),
-        seen[M_PHI_DOT : M_PHI_DOT + 2].copy(),
-        r0.g_r[0],
-        r0.v_r[0],
-        r0.eta_r[0],
-        r0.eta_r_dot[0],
-    )
-    return obs, meas
 
 
 def simulate(

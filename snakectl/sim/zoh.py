@@ -8,13 +8,14 @@ are kept, so memory is bounded by what is recorded, not by the duration.
 
 With a perturbation :class:`~snakectl.sim.channel.Channel`, the controller reads the channel's
 measurement and the plant holds the channel's applied command; the true measurement, what the
-controller read, the applied command and the true state's tracking error are all kept. Such a
-run always takes the Python loop.
+controller read, the applied command and the true state's tracking error are all kept.
 
-When the plant offers a compiled loop (``run_compiled``) and the controller a compiled form,
-the same loop runs in one kernel (:meth:`snakectl.plants.mujoco.plant.MujocoPlant.run_compiled`)
-and returns here every few thousand instants for the progress bar and Ctrl-C; it gives the
-numbers of the Python loop below (``tests/test_mujoco_loop.py``).
+An instant's rules are :func:`snakectl.sim.instant.control_instant`. When the plant offers a
+compiled hold loop (``run_compiled``: both plants do) and the controller a compiled form, the
+chunk runs in one kernel, the channel inside it, and returns here every few thousand instants
+for the progress bar and Ctrl-C. A controller without a compiled form runs in the Python loop
+below: the reference the compiled loops are held to (``tests/test_loop.py``), with the same
+channel stages called from Python.
 """
 
 from __future__ import annotations
@@ -25,14 +26,39 @@ import time
 import numpy as np
 
 from snakectl.control.base import CMD, Controller, Observation
+from snakectl.control.loop import N_SLOTS, RECORD_PERTURBED, RECORD_Z_TRUE, identity_stage
 from snakectl.core import signals
-from snakectl.core.stop import StopReason
+from snakectl.core.stop import Status, near_singular_stop
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Plant, PlantError
 from snakectl.reference.table import Reference, ReferenceSamples
 from snakectl.sim.channel import Channel
+from snakectl.sim.instant import ON_SAMPLE, control_instant
 from snakectl.sim.record import CHUNK, Recorder
 from snakectl.sim.result import RunResult
 from snakectl.sim.stop import Stop, StopSpec, interrupted_stop, non_finite_stop, shape_stop
+
+
+def initial_observation(
+    plant: Plant, reference: Reference, channel: Channel | None = None
+) -> tuple[Observation, np.ndarray]:
+    """The observation at t = 0 of a reset plant (a MuJoCo snake has settled on its wheels and
+    may have moved a little), and the raw measurement; through ``channel`` (started here) if
+    given, the observation is what the controller's sensors read."""
+    meas = np.empty(STATE_SIZE)
+    plant.observe(meas)
+    seen = meas if channel is None else channel.start(meas)
+    r0 = reference.sample(np.zeros(1))
+    obs = Observation(
+        0.0,
+        seen[M_G : M_G + 3].copy(),
+        seen[M_PHI : M_PHI + 2].copy(),
+        seen[M_PHI_DOT : M_PHI_DOT + 2].copy(),
+        r0.g_r[0],
+        r0.v_r[0],
+        r0.eta_r[0],
+        r0.eta_r_dot[0],
+    )
+    return obs, meas
 
 
 def run_zoh(
@@ -86,23 +112,14 @@ def run_zoh(
         "interrupted"``.
     """
     stop = StopSpec() if stop is None else stop
-    if isinstance(ref, ReferenceSamples):
-        n = ref.t.size if n_steps is None else min(n_steps, ref.t.size)
-        samples = ref
+    n, chunk_of = _chunk_source(ref, n_steps, dt)
 
-        def chunk_of(k0, k1):
-            return samples.take(slice(k0, k1))
-    else:
-        if n_steps is None:
-            raise ValueError("n_steps is required with a Reference")
-        n = n_steps
-        stream = ref.stream()
-
-        def chunk_of(k0, k1):
-            return reference_chunk(stream, k0, n, dt)[1]
-
-    use_kernel = compiled and channel is None and hasattr(plant, "run_compiled")
-    kernel = controller.compiled() if use_kernel else None
+    kernel = controller.compiled() if compiled and hasattr(plant, "run_compiled") else None
+    loop = (
+        None
+        if kernel is None
+        else CompiledLoop(kernel, channel, controller.signals, dt, stop.singular_margin)
+    )
     recorder = Recorder(record_stride, n)
     width = controller.signals.size
     why = None
@@ -113,17 +130,16 @@ def run_zoh(
         while k0 < n and why is None:
             k1 = min(n, k0 + CHUNK)
             cref = chunk_of(k0, k1)
-            state = np.full((k1 - k0, STATE_SIZE), np.nan)
-            ctrl = np.full((k1 - k0, width), np.nan)
-            tns = np.zeros(k1 - k0, dtype=np.int64)
-            pert = None if channel is None else _perturbed_buffers(k1 - k0, controller)
             final = k1 == n
+            tns = np.zeros(k1 - k0, dtype=np.int64)
             wall0 = time.perf_counter()
-            if kernel is not None:
-                m, why = _run_compiled(
-                    plant, kernel, cref, dt, stop, state, ctrl, tns, final, k0, n, progress
-                )
+            if loop is not None:
+                record, state, ctrl, pert = loop.chunk(cref, k0, final)
+                m, why = run_chunk(plant, record, tns, k0, n, progress)
             else:
+                state = np.full((k1 - k0, STATE_SIZE), np.nan)
+                ctrl = np.full((k1 - k0, width), np.nan)
+                pert = None if channel is None else _perturbed_buffers(k1 - k0, controller)
                 m, why = _run_python(
                     plant,
                     controller,
@@ -156,6 +172,17 @@ def run_zoh(
     return recorder.result(why, wall)  # re-raises the interrupt if it came before any sample
 
 
+def _chunk_source(ref, n_steps, dt):
+    """The run's instants and ``chunk_of(k0, k1)``, the reference on instants k0 .. k1-1."""
+    if isinstance(ref, ReferenceSamples):
+        n = ref.t.size if n_steps is None else min(n_steps, ref.t.size)
+        return n, lambda k0, k1: ref.take(slice(k0, k1))
+    if n_steps is None:
+        raise ValueError("n_steps is required with a Reference")
+    stream = ref.stream()
+    return n_steps, lambda k0, k1: reference_chunk(stream, k0, n_steps, dt)[1]
+
+
 def reference_chunk(stream, k: int, n: int, dt: float) -> tuple[int, ReferenceSamples]:
     """The reference on the chunk of control instants that holds instant k, sampled as the loop
     samples it: ``(k0, samples)`` for the instants ``k0 .. min(n, k0 + CHUNK) - 1``, ``k0`` the
@@ -174,8 +201,89 @@ def reference_chunk(stream, k: int, n: int, dt: float) -> tuple[int, ReferenceSa
     return k0, stream.sample(np.arange(k0, min(n, k0 + CHUNK)) * dt)
 
 
-#: Stops detected on the sample itself (its measurement or its command): that sample is kept.
-_ON_SAMPLE = (StopReason.NEAR_SINGULAR_SHAPE, StopReason.NON_FINITE)
+class CompiledLoop:
+    """The ``LOOP`` record (:mod:`snakectl.control.loop`) of one run, made chunk by chunk.
+
+    Parameters
+    ----------
+    kernel : CompiledController
+    channel : Channel or None
+        Started (:meth:`~snakectl.sim.channel.Channel.start`); None: the identity.
+    signals : Signals
+        The controller's output layout.
+    dt : float
+        Control period, s.
+    margin : float
+        ``stop.singular_margin``, rad.
+
+    Attributes
+    ----------
+    work : tuple of ndarray
+        The ``WORK`` buffers, the same for every chunk (the last instant's joint rates carry over).
+    """
+
+    def __init__(self, kernel, channel: Channel | None, signals, dt: float, margin: float):
+        self.law = kernel.law()
+        self.channel = channel
+        self.signals = signals
+        self.dt, self.margin = float(dt), float(margin)
+        self.work = (
+            np.empty(STATE_SIZE),
+            np.empty(STATE_SIZE),
+            np.empty(signals.size),
+            np.zeros(2),
+            np.empty(5),
+        )
+        self.flags = 0
+        if channel is not None:
+            self.flags |= RECORD_PERTURBED
+            if "z" in signals:
+                self.flags |= RECORD_Z_TRUE
+        self._null = None
+
+    def _null_channel(self, m: int) -> tuple:
+        side = (
+            0,
+            (identity_stage,) * N_SLOTS,
+            (_EMPTY,) * N_SLOTS,
+            (_EMPTY,) * N_SLOTS,
+            (_NO_DRAWS,) * N_SLOTS,
+        )
+        return (side, side)
+
+    def chunk(self, ref: ReferenceSamples, k0: int, final: bool):
+        """The record of the chunk of instants k0 .. k0 + m - 1 (m the samples of ``ref``) and its
+        output buffers: ``(record, state, ctrl, perturbed)``, the last a dict or None."""
+        m = ref.t.size
+        ratio = np.ones(m) if ref.ratio is None else ref.ratio
+        r = tuple(
+            np.ascontiguousarray(a, dtype=float)
+            for a in (ref.t, ref.g_r, ref.v_r, ref.eta_r, ref.eta_r_dot, ratio)
+        )
+        state = np.full((m, STATE_SIZE), np.nan)
+        ctrl = np.full((m, self.signals.size), np.nan)
+        rows = m if self.flags & RECORD_PERTURBED else 0
+        measured = np.full((rows, STATE_SIZE), np.nan)
+        applied = np.full((rows, 2), np.nan)
+        z_true = np.full((m if self.flags & RECORD_Z_TRUE else 0, 5), np.nan)
+        if self.channel is None:
+            if self._null is None:
+                self._null = self._null_channel(m)
+            chan = self._null
+        else:
+            chan = self.channel.records(k0, m)
+        sc = (self.dt, self.margin, m if final else m + 1, int(k0), self.flags)
+        record = (self.law, r, chan, (state, ctrl, measured, applied, z_true), self.work, sc)
+        pert = None
+        if self.flags & RECORD_PERTURBED:
+            pert = {"measured": measured, "applied": applied}
+            if "z" in self.signals:
+                pert["z_true"] = z_true
+        return record, state, ctrl, pert
+
+
+_EMPTY = np.empty(0)
+_NO_DRAWS = np.empty((0, 0))
 
 
 def _perturbed_buffers(m: int, controller) -> dict:
@@ -236,7 +344,7 @@ def _run_python(
             out = controller.command(obs, dt)
             tns[k] = perf() - t0
             ctrl[k] = out
-            if not math.isfinite(out[CMD] + out[CMD + 1]):
+            if not (math.isfinite(out[CMD]) and math.isfinite(out[CMD + 1])):
                 why = non_finite_stop(float(t[k]))
                 break
             if channel is None:
@@ -263,32 +371,59 @@ def _run_python(
     return k + 1, why  # the stopping sample is kept
 
 
-def _run_compiled(plant, kernel, ref, dt, stop, state, ctrl, tns, final, k0, n, progress):
-    """The instants of one chunk in the plant's compiled loop; returns (samples, stop or None)."""
-    m = ref.t.size
-    k = 0
+def run_chunk(plant, record, tns, k0: int = 0, n: int = 0, progress=None):
+    """The instants of one chunk in the plant's compiled loop (``plant.run_compiled``), from its
+    first row to its last or to a stop.
+
+    Parameters
+    ----------
+    plant : Plant
+        One with ``run_compiled``.
+    record : tuple
+        The chunk's ``LOOP`` record (:meth:`CompiledLoop.chunk`).
+    tns : ndarray of int64, shape (m,)
+        Written: per instant, the kernel's wall time over its instants, ns.
+    k0, n : int
+        The chunk's first instant and the run's instants, for ``progress(k, n)``.
+
+    Returns
+    -------
+    (samples recorded, Stop or None)
+    """
+    m = tns.size
+    j = 0
     why = None
     heard = len(signals.received())
+    t = record[1][0]
     try:
-        while k < m:
+        while j < m:
             c0 = time.perf_counter_ns()
-            k_new, why = plant.run_compiled(kernel, ref, dt, stop.singular_margin, k, state, ctrl, final)
-            tns[k:k_new] = (time.perf_counter_ns() - c0) // max(1, k_new - k)
-            k = k_new
+            j_new, code, why = plant.run_compiled(control_instant, record, j, m)
+            tns[j:j_new] = (time.perf_counter_ns() - c0) // max(1, j_new - j)
+            j = j_new
+            if why is None and code in ON_SAMPLE:
+                why = _sample_stop(code, record, j - 1)
             if why is not None:
                 break
             if progress is not None:
-                progress(k0 + k, n)
+                progress(k0 + j, n)
             signals.raise_if_received(heard)
     except KeyboardInterrupt:
-        return k, interrupted_stop(float(plant.time))
+        return j, interrupted_stop(float(t[min(j, m - 1)]))
     except Exception:
         if not signals.arrived_since(heard):
             raise
-        return k, interrupted_stop(float(plant.time))  # the signal's exception, rewrapped on the way
-    if why is not None and why.reason in _ON_SAMPLE and k < m:
-        return k + 1, why
-    return k, why
+        return j, interrupted_stop(float(t[min(j, m - 1)]))  # the signal's exception, rewrapped on the way
+    return j, why
 
 
-__all__ = ["reference_chunk", "run_zoh"]
+def _sample_stop(code: Status, record, j: int) -> Stop:
+    """The stop a compiled instant found on its own sample j (its shape, its command)."""
+    t = float(record[1][0][j])
+    if code == Status.NEAR_SINGULAR:
+        phi = record[3][0][j, M_PHI : M_PHI + 2]
+        return near_singular_stop(float(phi[0]), float(phi[1]), record[5][1], t)
+    return non_finite_stop(t)
+
+
+__all__ = ["CompiledLoop", "initial_observation", "reference_chunk", "run_chunk", "run_zoh"]

@@ -7,7 +7,16 @@ import numpy as np
 from snakectl.control.base import CompiledController, ContinuousForm, ControllerBase, Observation
 from snakectl.control.tf.certificate import margins_along
 from snakectl.control.tf.continuous import closed_loop_rhs, project
-from snakectl.control.tf.law import N_ALPHA, OUT_SIZE, SIGNALS, control_step, initial_alpha, tracking_error
+from snakectl.control.tf.law import (
+    N_ALPHA,
+    OUT_SIZE,
+    SIGNALS,
+    control_step,
+    error_kernel,
+    initial_alpha,
+    step_kernel,
+    tracking_error,
+)
 from snakectl.control.tf.spec import TFControllerSpec
 
 #: Samples per block of the margins along a run.
@@ -97,8 +106,9 @@ class TFController(ControllerBase):
         return self._z
 
     def compiled(self) -> CompiledController:
-        """:func:`~snakectl.control.tf.law.control_step` with this controller's parameters and alpha."""
-        return CompiledController(control_step, self.params, self.alpha, *self._rates())
+        """:func:`~snakectl.control.tf.law.control_step` with this controller's parameters and alpha,
+        and its tracking error."""
+        return CompiledController(step_kernel, self.params, self.alpha, *self._rates(), error=error_kernel)
 
     def continuous(self) -> ContinuousForm:
         """The closed loop with the kinematic model (:mod:`snakectl.control.tf.continuous`)."""

@@ -31,10 +31,11 @@ import math
 import numpy as np
 
 from snakectl.control.base import Signals
+from snakectl.control.loop import ERROR, STEP
 from snakectl.control.tf.transverse import N_TRANSVERSE_WORK, transverse_to
 from snakectl.kinematics.snake import A_eta_inv_to, A_phi_to, C_matrix_to
 from snakectl.lie import se2
-from snakectl.lie.jit import jit
+from snakectl.lie.jit import jit, jit_signature
 from snakectl.lie.linalg import mm, mm_to, mmt_to, mv_to, solve_spd3_to, take, take2
 from snakectl.lie.so3 import expm, expm_to, reorthonormalize, reorthonormalize_to, super_fibonacci
 
@@ -282,6 +283,13 @@ def control_step(t, meas, g_r, v_r, eta_r, eta_r_dot, cp, alpha, dt, out):
     advance_alpha(alpha, out[O_OMEGA : O_OMEGA + 4], dt)
 
 
+@jit_signature(STEP)
+def step_kernel(t, meas, g_r, v_r, eta_r, eta_r_dot, cp, alpha, dt, out):
+    """:func:`control_step` compiled for :data:`snakectl.control.loop.STEP`: the kernel the
+    compiled loops take as a first-class function."""
+    control_step(t, meas, g_r, v_r, eta_r, eta_r_dot, cp, alpha, dt, out)
+
+
 @jit
 def tracking_error(meas, g_r, eta_r, cp, alpha, z_out):
     """The tracking error z = (z_g, z_eta) of a measurement at the controller state alpha,
@@ -308,6 +316,12 @@ def tracking_error(meas, g_r, eta_r, cp, alpha, z_out):
     z_g, z_eta = res[5], res[6]
     z_out[0:3] = z_g
     z_out[3:5] = z_eta
+
+
+@jit_signature(ERROR)
+def error_kernel(meas, g_r, eta_r, cp, alpha, z_out):
+    """:func:`tracking_error` compiled for :data:`snakectl.control.loop.ERROR`."""
+    tracking_error(meas, g_r, eta_r, cp, alpha, z_out)
 
 
 @jit

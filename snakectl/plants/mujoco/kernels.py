@@ -19,9 +19,12 @@ import os
 
 import mujoco
 import numba
+import numpy as np
+from numba import types
 
-from snakectl.control.base import CMD
-from snakectl.kinematics.snake import near_singular
+from snakectl.control.loop import INSTANT, LOOP
+from snakectl.core.stop import Status
+from snakectl.lie.jit import jit_signature
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE
 
 
@@ -64,14 +67,22 @@ assert (L_PHI - L_G, L_PHI_DOT - L_G, L_CTRL - L_G) == (M_PHI, M_PHI_DOT, STATE_
 #: (name, width) of the leading columns of a slip-log row, in the order of the L_* offsets.
 LOG_HEAD = (("t", 1), ("g", 3), ("phi", 2), ("phi_dot", 2), ("ctrl", 2), ("act_force", 2))
 
-# status codes of the kernels
-OK, TIPPED, NON_FINITE, LOG_FULL, NEAR_SINGULAR = 0, 1, 2, 3, 4
-
 _nj = numba.njit(cache=True, nogil=True)
-#: For a kernel that takes a controller's ``step`` dispatcher: numba types a dispatcher argument by
-#: the dispatcher object itself, which differs in every process, so an on-disk cache would never be
-#: hit (and would grow by one entry a process); such a kernel compiles once per process.
-_nj_uncached = numba.njit(cache=False, nogil=True)
+_IV = types.int64[::1]
+#: The numba type of ``phys`` (``MujocoPlant._physics_state``), for the kernels compiled ahead.
+PHYS = numba.typeof(
+    (
+        MJ_STEP,
+        0,
+        0,
+        *(np.empty(1) for _ in range(5)),
+        np.empty(1, dtype=np.int64),
+        np.empty(1),
+        np.empty(1),
+        np.empty(1, dtype=np.int64),
+        np.empty((1, 1)),
+    )
+)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -153,80 +164,52 @@ def physics_steps(n, u1, u2, phys):
         st[S_STEPS] += 1.0
         for j in range(3):
             if sensordata[iv[I_UP + j]] < upcos:
-                return i + 1, TIPPED
+                return i + 1, Status.TIPPED
         if not (
             math.isfinite(qpos[q1]) and math.isfinite(qpos[iv[I_ROOT]]) and math.isfinite(qvel[iv[I_D1]])
         ):
-            return i + 1, NON_FINITE
+            return i + 1, Status.NON_FINITE_STATE
         if int(st[S_STEPS]) % stride == 0:
             row = int(st[S_ROW]) % cap
             log_row(block[row], h, qpos, qvel, ctrl, act_force, sensordata, iv, st, gamma)
             st[S_ROW] += 1.0
             if row == cap - 1:
-                return i + 1, LOG_FULL
-    return n, OK
+                return i + 1, Status.LOG_FULL
+    return n, Status.OK
 
 
-@_nj_uncached
-def controlled_chunk(
-    step,
-    params,
-    cstate,
-    rate_slots,
-    rate_base,
-    k0,
-    k1,
-    n_sub,
-    phys,
-    T,
-    G,
-    V,
-    E,
-    ED,
-    R,
-    dt,
-    margin,
-    n_hold,
-    state_out,
-    ctrl_out,
-    meas,
-    out,
-    pending,
-):
-    """The zero-order-hold loop (:func:`snakectl.sim.zoh.run_zoh`) for control instants
-    k0 .. k1-1, compiled: a controller kernel ``step`` (the ``step`` of a
-    :class:`~snakectl.control.base.CompiledController`, with its ``params`` and ``cstate``)
-    and the physics. ``pending[0]`` holds physics steps still owed by the last instant (after a
-    LOG_FULL return). The command of instant k is held while ``k + 1 < n_hold`` (the run's last
-    instant has no hold). ``phys``: as for :func:`physics_steps`. ``R``: per instant, the ratio
-    the controller's rate entries ``params[rate_slots] = rate_base / R[k]`` take (a varying
-    slow-down; all ones otherwise). Returns (next instant, status)."""
+@jit_signature(
+    types.UniTuple(types.int64, 2)(
+        types.int64, types.int64, types.int64, PHYS, _IV, types.FunctionType(INSTANT), LOOP
+    )
+)
+def zoh_chunk(j0, j1, n_sub, phys, pending, instant, loop):
+    """The zero-order-hold loop over the chunk rows j0 .. j1-1, compiled: at each instant the
+    measurement is read (:func:`observe`), the control instant ``instant``
+    (:mod:`snakectl.sim.instant`) runs on ``loop`` and its joint rates are held for ``n_sub``
+    physics steps (:func:`physics_steps`; ``phys`` as there).
+
+    ``pending[0]`` holds physics steps still owed by the last instant after a LOG_FULL return:
+    they are taken first, holding that instant's joint rates (still in the loop's ``WORK.u``).
+    Returns (rows recorded, :class:`~snakectl.core.stop.Status`).
+    """
     qpos, qvel, iv, fv, st = phys[3], phys[4], phys[8], phys[9], phys[10]
-    for k in range(k0, k1):
+    work = loop[4]
+    meas, u = work[0], work[3]
+    for j in range(j0, j1):
         if pending[0] > 0:
-            # out still holds the last instant's output (it may lie in the previous chunk)
-            done, code = physics_steps(int(pending[0]), out[CMD], out[CMD + 1], phys)
+            done, code = physics_steps(pending[0], u[0], u[1], phys)
             pending[0] -= done
-            if code != OK:
-                return k, code
+            if code != Status.OK:
+                return j, code
         observe(qpos, qvel, iv, st, fv[F_GAMMA], meas)
-        state_out[k, :] = meas
-        if near_singular(meas[M_PHI], meas[M_PHI + 1], margin):
-            return k, NEAR_SINGULAR
-        for i in range(rate_slots.size):
-            params[rate_slots[i]] = rate_base[i] / R[k]
-        step(T[k], meas, G[k], V[k], E[k], ED[k], params, cstate, dt, out)
-        ctrl_out[k, :] = out
-        if not (math.isfinite(out[CMD]) and math.isfinite(out[CMD + 1])):
-            return k, NON_FINITE
-        if k + 1 < n_hold:
-            done, code = physics_steps(
-                n_sub,
-                out[CMD],
-                out[CMD + 1],
-                phys,
-            )
-            if code != OK:
-                pending[0] = n_sub - done
-                return k + 1, code
-    return k1, OK
+        code = instant(j, loop)
+        if code == Status.END:
+            return j + 1, Status.OK
+        if code != Status.OK:
+            return j + 1, code
+        done, code = physics_steps(n_sub, u[0], u[1], phys)
+        if code != Status.OK:
+            pending[0] = n_sub - done
+            return j + 1, code
+    return j1, Status.OK

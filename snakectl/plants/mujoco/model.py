@@ -49,13 +49,14 @@ with warnings.catch_warnings():
     from dm_control import mjcf
 
 from snakectl.core.rng import stream
+from snakectl.plants.base import SEGMENTS, WHEELS
 from snakectl.plants.mujoco.perturbations import (
     MAX_TERRAIN_POINTS,
     PhysicalPerturbations,
     RoughnessSpec,
     terrain_grid,
 )
-from snakectl.plants.mujoco.spec import LINK_RADIUS, SEGMENTS, WHEEL_WIDTH, WHEELS, MujocoPlantSpec
+from snakectl.plants.mujoco.spec import LINK_RADIUS, WHEEL_WIDTH, MujocoPlantSpec
 
 #: Folder of the MJCF files: package data beside this module (dm_control.mjcf resolves the
 #: scene's include against it, so it must be a folder on disk, as it is in an installed wheel).
@@ -272,6 +273,33 @@ class Terrain:
         """Highest height, m."""
         return float(self.heights.max())
 
+    def load_into(self, model: mujoco.MjModel) -> None:
+        """Write these heights into a model compiled from :func:`perturb_mjcf`'s scene.
+
+        The height field is declared without data (an XML of a million numbers would take longer
+        to write and parse than the run's first second); MuJoCo reads ``hfield_data`` at every
+        collision, normalised to [0, 1] of the field's relief above the floor geom's z. A plant's
+        drawing hands its terrain over for this: whoever renders the drawing's MJCF text (the
+        video) loads the heights without knowing the model module.
+
+        Parameters
+        ----------
+        model : mujoco.MjModel
+            Written in place.
+
+        Raises
+        ------
+        KeyError
+            If the model has no height field ``floor_terrain``.
+        """
+        hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_HFIELD, "floor_terrain")
+        if hid < 0:
+            raise KeyError("the model has no height field 'floor_terrain' (build it with perturb_mjcf)")
+        n = self.heights.size
+        adr = int(model.hfield_adr[hid])
+        relief = self.high - self.low
+        model.hfield_data[adr : adr + n] = ((self.heights - self.low) / relief).ravel()
+
     def facts(self) -> dict:
         """Grid shape, spacing (m) and height statistics (m), for a run's summary."""
         h = self.heights
@@ -427,11 +455,8 @@ def perturb_mjcf(
 
 
 def load_terrain(model: mujoco.MjModel, terrain: Terrain) -> None:
-    """Write a terrain's heights into a model compiled from :func:`perturb_mjcf`'s scene.
-
-    The height field is declared without data (an XML of a million numbers would take longer
-    to write and parse than the run's first second); MuJoCo reads ``hfield_data`` at every
-    collision, normalised to [0, 1] of the field's relief above the floor geom's z.
+    """Write a terrain's heights into a model compiled from :func:`perturb_mjcf`'s scene
+    (:meth:`Terrain.load_into`).
 
     Parameters
     ----------
@@ -439,13 +464,7 @@ def load_terrain(model: mujoco.MjModel, terrain: Terrain) -> None:
         Written in place.
     terrain : Terrain
     """
-    hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_HFIELD, "floor_terrain")
-    if hid < 0:
-        raise KeyError("the model has no height field 'floor_terrain' (build it with perturb_mjcf)")
-    n = terrain.heights.size
-    adr = int(model.hfield_adr[hid])
-    relief = terrain.high - terrain.low
-    model.hfield_data[adr : adr + n] = ((terrain.heights - terrain.low) / relief).ravel()
+    terrain.load_into(model)
 
 
 def _ids(model: mujoco.MjModel, obj: mujoco.mjtObj, names) -> np.ndarray:

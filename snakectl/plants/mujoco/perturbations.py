@@ -15,7 +15,7 @@ from typing import Annotated, Literal
 from pydantic import Field, model_validator
 
 from snakectl.core.spec import MAX_TIME_S, Spec, Vec2, Vec3, bounded
-from snakectl.plants.mujoco.spec import SEGMENTS
+from snakectl.plants.base import SEGMENTS
 
 #: The bodies a push may act on.
 PUSH_BODIES = SEGMENTS

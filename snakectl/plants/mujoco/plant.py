@@ -31,10 +31,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from snakectl.control.base import CMD, CompiledController
 from snakectl.core.rng import stream
-from snakectl.core.stop import Stop, StopReason, near_singular_stop, non_finite_stop
-from snakectl.plants.base import M_PHI, STATE_SIZE, Geometry, PlantError
+from snakectl.core.stop import Status, Stop, StopReason
+from snakectl.plants.base import STATE_SIZE, Geometry, PlantError
 from snakectl.plants.mujoco import kernels as K
 from snakectl.plants.mujoco.model import (
     GAMMA,
@@ -255,8 +254,6 @@ class MujocoPlant:
         self._up_cos = math.cos(self.spec.tilt_limit_rad)
         #: a wheel carrying less than 1 % of its static share of the weight counts as lifted off
         self._lift_threshold = 0.01 * self.weight_n / 6.0
-        self._out = None
-        self._refs = None
         self.geometry = Geometry(
             link_length=self.spec.link_length,
             wheel_radius=self.spec.wheel_radius,
@@ -274,6 +271,31 @@ class MujocoPlant:
             setattr(new, key, None if key == "_phys" else copy.deepcopy(value, memo))
         new._warning_counts = new.data.warning.number
         return new
+
+    def redraw(self, seed: int) -> None:
+        """Draw the random physical perturbations again, from another seed: each wheel's friction
+        and a rough floor's heights (an environment's new episode: domain randomisation). The
+        model is otherwise the same one, and equal to the model built with that seed; call
+        :meth:`reset` afterwards.
+
+        Parameters
+        ----------
+        seed : int
+            The seed of the streams ``"wheel_friction"`` and ``"terrain"``.
+        """
+        self.seed = int(seed)
+        p = self.physical
+        if p is None:
+            return
+        if p.wheel_friction is not None:
+            lo, hi = (float(v) for v in p.wheel_friction)
+            mu = stream(self.seed, "wheel_friction").uniform(lo, hi, len(WHEELS))
+            self.model.geom_friction[self.index.wheel_geom, 0] = mu
+            mu.setflags(write=False)
+            self.wheel_friction = mu
+        if self.terrain is not None:
+            self.terrain = terrain_heights(p.floor.roughness, self.seed)
+            load_terrain(self.model, self.terrain)
 
     def command_state(self) -> tuple[np.ndarray, np.ndarray]:
         """The state of the joint servos' command filter after the last physics step:
@@ -487,10 +509,10 @@ class MujocoPlant:
         while left > 0:
             done, code = K.physics_steps(left, u1, u2, self._physics_state())
             left -= done
-            if code == K.LOG_FULL:
+            if code == Status.LOG_FULL:
                 self._blocks.append(np.empty((_BLOCK, self.layout.width)))
                 continue
-            if code != K.OK:
+            if code != Status.OK:
                 self._raise(code)
         self.time = self._steps * self.timestep
 
@@ -511,118 +533,77 @@ class MujocoPlant:
         if self._warning_counts.any():
             self._check_warnings(f"t = {self.time:.4f} s")
 
-    def run_compiled(
-        self, controller: CompiledController, ref, dt, margin, k, state_out, ctrl_out, final=True
-    ):
-        """Run the zero-order-hold loop from control instant k, compiled, for up to a chunk of
-        instants: controller and physics in one kernel.
-
-        The same order of operations, and the same numbers, as the Python loop of
-        :func:`snakectl.sim.zoh.run_zoh` over :meth:`observe` and :meth:`step`.
+    def run_compiled(self, instant, loop: tuple, j: int, j1: int) -> tuple[int, Status, Stop | None]:
+        """The zero-order-hold loop over the chunk rows j .. j1-1 (at most a few thousand), in one
+        kernel (:func:`~snakectl.plants.mujoco.kernels.zoh_chunk`): the control instant and the
+        physics. The same order of operations, and the same numbers, as :meth:`observe` and
+        :meth:`step` driven from Python; it returns early at a push's boundary and when the slip
+        log grows.
 
         Parameters
         ----------
-        controller : CompiledController
-        ref : ReferenceSamples
-            The reference on the control instants.
-        dt : float
-            Control period, s.
-        margin : float
-            ``stop.singular_margin``, rad.
-        k : int
-            First instant to run.
-        state_out : ndarray, shape (n, STATE_SIZE)
-            Measurements per instant, written.
-        ctrl_out : ndarray, shape (n, controller output width)
-            Controller outputs per instant, written.
-        final : bool
-            Whether the last instant of ``ref`` is the run's last (no hold after it); False for
-            a chunk that another follows.
+        instant : numba dispatcher
+            :func:`snakectl.sim.instant.control_instant`.
+        loop : tuple
+            The ``LOOP`` record (:mod:`snakectl.control.loop`) of the chunk; its ``WORK.u`` keeps
+            the last instant's joint rates from one call to the next.
+        j, j1 : int
+            First row to run, and the end of the chunk's rows.
 
         Returns
         -------
-        k_next : int
-            The instants recorded so far (the next one to run).
+        j_next : int
+            Rows recorded (the next to run).
+        code : Status
+            Why the kernel returned.
         stop : Stop or None
-            Why the run ended, or None to go on (the run is complete when k_next == n).
+            The plant's own stop (tipped over, physics unstable, a MuJoCo warning), else None.
         """
-        n = ref.t.size
-        k1 = min(n, k + _CHUNK)
-        self._control_dt = float(dt)
+        j1 = min(j1, j + _CHUNK)
+        dt = float(loop[5][0])
+        u = loop[4][3]
+        self._control_dt = dt
         sched = self.push_schedule(dt)
         active: list[int] = []
         if sched is not None:
             if self._pending[0] > 0:
                 # steps owed by the last instant (a LOG_FULL return) are taken here, under that
-                # instant's pushes, so that the chunk below starts on an instant's boundary
+                # instant's pushes, so that the kernel below starts on an instant's boundary
                 owed = int(self._pending[0])
                 self._pending[0] = 0
                 try:
-                    self._physics(owed, float(self._out[CMD]), float(self._out[CMD + 1]), sched)
+                    self._physics(owed, float(u[0]), float(u[1]), sched)
                 except PlantError as exc:
-                    return k, Stop(exc.reason, str(exc))
+                    return j, Status.OK, Stop(exc.reason, str(exc))
             active = self._apply_pushes(sched, self._steps)
             b = sched.next_boundary(self._steps)
             if b is not None:
-                k1 = min(k1, k + max(1, (b - self._steps) // sched.n_sub))
+                j1 = min(j1, j + max(1, (b - self._steps) // sched.n_sub))
         steps0 = self._steps
-        if self._refs is None or self._refs[0] is not ref:
-            ratio = np.ones(ref.t.size) if ref.ratio is None else ref.ratio
-            arrays = (ref.t, ref.g_r, ref.v_r, ref.eta_r, ref.eta_r_dot, ratio)
-            self._refs = (ref, *(np.ascontiguousarray(a, dtype=float) for a in arrays))
-        _, T, G, V, E, ED, R = self._refs
-        if self._out is None or self._out.size != ctrl_out.shape[1]:
-            self._out = np.empty(ctrl_out.shape[1])
-        k_new, code = K.controlled_chunk(
-            controller.step,
-            controller.params,
-            controller.state,
-            controller.rate_slots,
-            controller.rate_base,
-            k,
-            k1,
-            physics_substeps(dt, self.timestep),
-            self._physics_state(),
-            T,
-            G,
-            V,
-            E,
-            ED,
-            R,
-            dt,
-            margin,
-            n if final else n + 1,
-            state_out,
-            ctrl_out,
-            self._meas,
-            self._out,
-            self._pending,
-        )
+        n_sub = physics_substeps(dt, self.timestep)
+        j_new, code = K.zoh_chunk(j, j1, n_sub, self._physics_state(), self._pending, instant, loop)
+        code = Status(code)
         self.time = self._steps * self.timestep
         if active:
             self._push_steps[active] += self._steps - steps0
-        if code == K.LOG_FULL:
+        stop = None
+        if code == Status.LOG_FULL:
             self._blocks.append(np.empty((_BLOCK, self.layout.width)))
-        elif code == K.NEAR_SINGULAR:
-            return k_new, near_singular_stop(
-                state_out[k_new, M_PHI], state_out[k_new, M_PHI + 1], margin, float(ref.t[k_new])
-            )
-        elif code == K.NON_FINITE and k_new < n and not np.all(np.isfinite(ctrl_out[k_new])):
-            return k_new, non_finite_stop(float(ref.t[k_new]))
-        elif code != K.OK:
+        elif code in (Status.TIPPED, Status.NON_FINITE_STATE):
             try:
                 self._raise(code)
             except PlantError as exc:
-                return k_new, Stop(exc.reason, str(exc))
-        try:
-            self._check_warnings(f"t <= {self.time:.4f} s")
-        except PlantError as exc:
-            return k_new, Stop(exc.reason, str(exc))
-        return k_new, None
+                stop = Stop(exc.reason, str(exc))
+        if stop is None:
+            try:
+                self._check_warnings(f"t <= {self.time:.4f} s")
+            except PlantError as exc:
+                stop = Stop(exc.reason, str(exc))
+        return j_new, code, stop
 
     def _raise(self, code):
         self.time = self._steps * self.timestep
-        if code == K.TIPPED:
+        if code == Status.TIPPED:
             d = self.data
             tilts = [
                 math.degrees(math.acos(max(-1.0, min(1.0, d.sensordata[self._iv[K.I_UP + j]]))))
@@ -634,7 +615,7 @@ class MujocoPlant:
                 f"the {SEGMENTS[j]} segment tilted by {tilts[j]:.1f} degrees at t = {self.time:.4f} s "
                 "(the wheels lifted off: the motion asks more of friction than it gives)",
             )
-        if code == K.NON_FINITE:
+        if code == Status.NON_FINITE_STATE:
             raise PlantError(
                 StopReason.PHYSICS_UNSTABLE, f"MuJoCo's simulation became non-finite at t = {self.time:.4f} s"
             )

@@ -13,18 +13,16 @@ from typing import Annotated, ClassVar, Literal
 import numpy as np
 from pydantic import Field, ValidationInfo, field_validator
 
+from snakectl.core import registry
 from snakectl.core.spec import Spec, bounded
-from snakectl.plants.base import Geometry
+from snakectl.plants.base import Geometry, PlantError
+from snakectl.plants.mujoco.perturbations import MAX_TERRAIN_POINTS, PUSH_BODIES, terrain_grid
 
 _DEFAULT = Geometry()
 #: Width of a wheel, m: visual, and used for its inertia (fixed: it does not affect the contact).
 WHEEL_WIDTH = _DEFAULT.wheel_width
 #: Radius of the segment capsules, m (visual; also used for their inertia).
 LINK_RADIUS = _DEFAULT.link_radius
-#: The three segments, tail to head.
-SEGMENTS = ("tail", "mid", "head")
-#: The six wheels in the fixed order of every per-wheel array (the slip log's, the recording's).
-WHEELS = ("tail_left", "tail_right", "mid_left", "mid_right", "head_left", "head_right")
 
 
 class MujocoPlantSpec(Spec):
@@ -179,11 +177,11 @@ class MujocoPlantSpec(Spec):
             found = self._perturbation_problem(physical, duration, g0, dt)
             if found is not None:
                 return found
-        from snakectl.plants.base import PlantError
-        from snakectl.plants.mujoco.plant import MujocoPlant
-
+        # built as a run builds it, through the registry: the settings do not import the plant
+        # that imports them (snakectl/plants/mujoco/__init__.py registers the factory)
+        build = registry.get("plant", self.type).factory
         try:
-            plant = MujocoPlant(self, gamma, physical=physical, seed=seed)
+            plant = build(self, gamma, physical=physical, seed=seed)
         except ValueError as exc:  # MuJoCo's compiler: name the setting behind the element
             text = " ".join(str(exc).split())
             if "'payload_" in text:
@@ -236,8 +234,6 @@ class MujocoPlantSpec(Spec):
     def _perturbation_problem(self, physical, duration: float, g0, dt: float | None = None):
         """The checks of :meth:`validation_problem` on the perturbations alone (nothing built);
         dt (s), when given, places the pushes on the control instants."""
-        from snakectl.plants.mujoco.perturbations import MAX_TERRAIN_POINTS, PUSH_BODIES, terrain_grid
-
         rough = None if physical.floor is None else physical.floor.roughness
         if rough is not None:
             n = terrain_grid(rough)[0]

@@ -1,0 +1,93 @@
+"""The rules of one control instant, written once and compiled: every loop drives them.
+
+At the run's control instant k (chunk-local index j), with the plant's true measurement m_k:
+
+1. record m_k; stop on it (:data:`Status.NEAR_SINGULAR`) if its shape lies within
+   ``stop.singular_margin`` of a singular one: the law is undefined there;
+2. pass it through the channel's sensing stages: what the controller reads, s_k;
+3. with a perturbed channel, the true state's tracking error z(m_k) at the controller's state
+   (before the command moves that state on): the run's metrics are the true snake's;
+4. set the controller's rate entries for the clock's slow-down of the instant
+   (``params[rate_slots] = rate_base / ratio_k``);
+5. evaluate the controller on s_k: its output c_k, recorded; stop
+   (:data:`Status.NON_FINITE_COMMAND`) if the command is not finite;
+6. pass the command through the actuation stages: the joint rates u_k the actuators hold;
+7. the run's last instant holds nothing (:data:`Status.END`); any other hands u_k to the plant.
+
+:func:`control_instant` is that instant for a compiled loop: a plant's hold kernel receives it as
+a first-class function (:data:`snakectl.control.loop.INSTANT`) and calls it between its
+``observe`` and its hold. :func:`sense` and :func:`actuate` are steps 2 and 6 alone, for a loop
+whose controller is not compiled (the Python reference loop of :mod:`snakectl.sim.zoh`, an
+environment's policy): the same stage kernels, called from Python.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import types
+
+from snakectl.control.base import CMD
+from snakectl.control.loop import INSTANT, RECORD_PERTURBED, RECORD_Z_TRUE, SIDE
+from snakectl.core.stop import Status
+from snakectl.kinematics.snake import near_singular
+from snakectl.lie.jit import jit, jit_signature
+from snakectl.plants.base import M_PHI
+
+_V = types.float64[::1]
+
+
+@jit
+def _run_side(side, k, j, x):
+    """The stages of one side of the channel, in order, on x at instant k (chunk row j)."""
+    n, stages, params, states, draws = side
+    for i in range(n):
+        stages[i](k, params[i], states[i], draws[i][j], x)
+
+
+@jit_signature(types.void(SIDE, types.int64, types.int64, _V))
+def run_side(side, k, j, x):
+    """:func:`_run_side` for a caller in Python (a loop whose controller is not compiled)."""
+    _run_side(side, k, j, x)
+
+
+@jit_signature(INSTANT)
+def control_instant(j, loop):
+    """One control instant (the module's rules) at chunk row j; returns a :class:`Status`."""
+    law, ref, chan, out, work, sc = loop
+    step, error, params, cstate, slots, base = law
+    t, g_r, v_r, eta_r, eta_r_dot, ratio = ref
+    state_out, ctrl_out, measured_out, applied_out, z_out = out
+    meas, seen, y, u, z = work
+    dt, margin, n_hold, k_base, flags = sc
+    state_out[j, :] = meas
+    if near_singular(meas[M_PHI], meas[M_PHI + 1], margin):
+        return Status.NEAR_SINGULAR
+    k = k_base + j
+    seen[:] = meas
+    _run_side(chan[0], k, j, seen)
+    if flags & RECORD_PERTURBED:
+        measured_out[j, :] = seen
+    if flags & RECORD_Z_TRUE:
+        error(meas, g_r[j], eta_r[j], params, cstate, z)
+        z_out[j, :] = z
+    for i in range(slots.size):
+        params[slots[i]] = base[i] / ratio[j]
+    step(t[j], seen, g_r[j], v_r[j], eta_r[j], eta_r_dot[j], params, cstate, dt, y)
+    ctrl_out[j, :] = y
+    if not (math.isfinite(y[CMD]) and math.isfinite(y[CMD + 1])):
+        return Status.NON_FINITE_COMMAND
+    u[0] = y[CMD]
+    u[1] = y[CMD + 1]
+    _run_side(chan[1], k, j, u)
+    if flags & RECORD_PERTURBED:
+        applied_out[j, :] = u
+    if j >= n_hold - 1:
+        return Status.END
+    return Status.OK
+
+
+#: Status codes a loop keeps the sample of (found on the sample itself, not inside a hold).
+ON_SAMPLE = (Status.NEAR_SINGULAR, Status.NON_FINITE_COMMAND)
+
+__all__ = ["ON_SAMPLE", "control_instant", "run_side"]
