@@ -10,7 +10,11 @@ Prints, on this machine:
   ``Observation``), as the zero-order-hold loop on the kinematic plant calls it;
 * the wall time of the 60 s paper scenario at a 1 kHz control rate on the kinematic plant, in
   both control modes (zero-order hold and continuous-time RK4), against the simulated time:
-  target <= 2 s.
+  target <= 2 s;
+* the zero-order-hold loop's cost per control instant on that run (law, channel, RK4 hold: one
+  compiled kernel) against one compiled evaluation of the law: target <= 3x;
+* what the perturbations of ``robust_noise`` and ``robust_delay`` add per control instant against
+  the same scenarios without them, timed in pairs (``loop_cost.py``): target <= 1.3x.
 
 Usage: ``python scripts/bench_kinematic.py [--check]`` (``--check``: exit 1 if a target is missed).
 Compilation is excluded: every measurement is preceded by a warm-up call.
@@ -29,11 +33,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+from loop_cost import loop_us, perturbation_cost, report
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "snakectl" / "scenarios" / "paper_section5.yaml"
 TARGET_CONTROLLER_US = 5.0
 TARGET_RUN_S = 2.0
+TARGET_LOOP_OVER_LAW = 3.0
+TARGET_PERTURBED = 1.3
 
 
 def machine() -> str:
@@ -183,6 +190,7 @@ def main() -> int:
     ap.add_argument("--check", action="store_true", help="exit 1 if a target is missed")
     ap.add_argument("--states", type=int, default=400, help="states sampled from the paper run")
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per mode (median)")
+    ap.add_argument("--pairs", type=int, default=7, help="timed pairs per perturbed scenario (median)")
     ap.add_argument("--_law-only", dest="law_only", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.law_only:
@@ -238,7 +246,30 @@ def main() -> int:
             f"  {mode:10s} {wall:6.2f} s wall = {sim / wall:5.1f}x real time "
             f"({label})   target <= {TARGET_RUN_S:g} s: {verdict}"
         )
+    per_instant = float(
+        np.median(
+            [loop_us(PAPER, {"control_mode": "zoh", "control_rate_hz": 1000.0}) for _ in range(args.repeats)]
+        )
+    )
+    in_kernel_now = time_law_in_kernel(states_path_again(args.states), reps=200)
+    ratio = per_instant / in_kernel_now
+    ok &= ratio <= TARGET_LOOP_OVER_LAW
+    print(
+        f"  zero-order-hold loop per control instant {per_instant:.2f} us = x{ratio:.2f} one compiled law "
+        f"evaluation ({in_kernel_now:.2f} us, measured again now)   target <= {TARGET_LOOP_OVER_LAW:g}: "
+        f"{'ok' if ratio <= TARGET_LOOP_OVER_LAW else 'MISSED'}"
+    )
+    print(f"perturbations per control instant, kinematic plant (median of {args.pairs} pairs):")
+    for name in ("robust_noise", "robust_delay"):
+        ok &= report(name, perturbation_cost(name, {}, args.pairs), TARGET_PERTURBED)
     return 0 if (ok or not args.check) else 1
+
+
+def states_path_again(n: int) -> str:
+    """States of the paper run for a law timing taken right beside the loop's."""
+    path = str(Path(tempfile.mkdtemp()) / "states.npz")
+    sample_states(path, n)
+    return path
 
 
 if __name__ == "__main__":

@@ -9,7 +9,9 @@ noisy): the wall time per physics step of
   wall time: building the model, settling and choosing alpha(0) are set-up, not per step);
 
 their ratio (target <= 1.6), and the real-time factor of the whole time-scaled paper scenario
-(``snakectl/scenarios/paper_section5_mujoco_slow.yaml``) as it is shipped.
+(``snakectl/scenarios/paper_section5_mujoco_slow.yaml``) as it is shipped; and what sensor noise,
+an actuation delay and a rate limit add per control instant to ``straight_line`` on MuJoCo, against
+the same run without them, timed in pairs (``loop_cost.py``): target <= 1.1x.
 
 Usage: ``python scripts/bench_mujoco.py [--check] [--skip-full]``.
 """
@@ -23,6 +25,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from loop_cost import perturbation_cost, report
 
 from snakectl.io.loading import load_scenario
 from snakectl.io.run import simulate_scenario
@@ -30,6 +33,17 @@ from snakectl.io.run import simulate_scenario
 ROOT = Path(__file__).resolve().parents[1]
 SLOW = ROOT / "snakectl" / "scenarios" / "paper_section5_mujoco_slow.yaml"
 TARGET_RATIO = 1.6
+TARGET_PERTURBED = 1.1
+#: straight_line on MuJoCo with noise on every sensor, a 3-period actuation delay and a rate limit.
+PERTURBED_MUJOCO = {
+    "plant": {"type": "mujoco"},
+    "duration": 20.0,
+    "perturbations": {
+        "sensor_noise": {"std": {"x": 0.002, "y": 0.002, "theta": 0.002, "phi": 0.002, "phi_dot": 0.01}},
+        "delay": {"actuation_s": 0.012},
+        "actuator": {"rate_limit_rad_s": 1.0},
+    },
+}
 
 
 def bare(plant, n: int) -> float:
@@ -65,6 +79,7 @@ def main() -> int:
     # the median of 15 pairs is not moved by the few pairs they fall on
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per closed-loop sample")
     ap.add_argument("--repeats", type=int, default=15, help="pairs (closed loop, bare loop) measured")
+    ap.add_argument("--pairs", type=int, default=7, help="pairs (perturbed, plain) of straight_line timed")
     args = ap.parse_args()
 
     closed_loop(1.0)  # compile the kernels
@@ -83,6 +98,9 @@ def main() -> int:
         f"  TF closed loop + slip log {loop_us:6.2f} us   ratio {ratio:.2f} (median of the pairs; "
         f"{ratios.min():.2f} to {ratios.max():.2f})   target <= {TARGET_RATIO:g}: {'ok' if ok else 'MISSED'}"
     )
+    cost = perturbation_cost("straight_line", PERTURBED_MUJOCO, args.pairs)
+    print(f"perturbations per control instant, MuJoCo plant (median of {args.pairs} pairs):")
+    ok &= report("straight_line + noise, delay, rate limit", cost, TARGET_PERTURBED)
     if not args.skip_full:
         scen = load_scenario(SLOW)
         t0 = time.perf_counter()

@@ -113,10 +113,8 @@ def private_imports(sources) -> list[str]:
 #: interface (its geometry, slip log and layout, drawing).
 MUJOCO = "snakectl.plants.mujoco"
 #: (module, import) pairs outside the plants that may import the MuJoCo package for now.
-SEAM_EXCEPTIONS = {
-    # TODO(seam): sim/channel.py, being moved
-    ("snakectl.sim.channel", "snakectl.plants.mujoco.perturbations"),
-}
+#: (module, MuJoCo module) imports allowed above plants/ besides the registry's: none.
+SEAM_EXCEPTIONS: set[tuple[str, str]] = set()
 
 
 def mujoco_names(sources) -> set[str]:

@@ -9,12 +9,6 @@ from snakectl.core.stop import Status
 from conftest import ROOT
 
 PACKAGE = ROOT / "snakectl"
-#: Functions of sim/ and plants/ still longer than 100 lines (to be split; the issue tracker says so).
-LONG_FUNCTIONS = {
-    ("sim/continuous.py", "run_continuous"),
-    ("sim/zoh.py", "run_zoh"),
-    ("plants/mujoco/spec.py", "validation_problem"),
-}
 
 
 def _functions(folder):
@@ -47,7 +41,7 @@ def test_functions_of_the_loops_and_plants_are_short():
         for p, n in _functions(folder)
         if n.end_lineno - n.lineno + 1 > 100
     }
-    assert long <= LONG_FUNCTIONS, sorted(long - LONG_FUNCTIONS)
+    assert not long, sorted(long)
 
 
 def test_one_stop_status_enum():
@@ -64,3 +58,30 @@ def test_one_stop_status_enum():
             found.append(path.relative_to(PACKAGE).as_posix())
     assert not found, found
     assert len({m.value for m in Status}) == len(Status)
+
+
+def test_a_kernel_called_from_python_through_its_entry_point_gives_the_dispatchers_result():
+    """The hold kernels are called from Python through their compiled entry point (no typing of
+    the loop's record at every call): the same overload as the dispatcher's, and a kernel with
+    more than one overload (or a plain function) is returned as it is."""
+    import numba
+    import numpy as np
+    from numba import types
+
+    from snakectl.lie.jit import entry_point, jit_signature
+
+    @jit_signature(types.float64(types.float64[::1], types.int64))
+    def scaled_sum(x, k):
+        return k * x.sum()
+
+    x = np.arange(5.0)
+    fast = entry_point(scaled_sum)
+    assert fast is not scaled_sum and fast(x, 3) == scaled_sum(x, 3) == 30.0
+
+    @numba.njit
+    def lazy(x):
+        return x + 1.0
+
+    assert entry_point(lazy) is lazy  # no overload yet: the dispatcher compiles on demand
+    plain = lambda x: x  # noqa: E731
+    assert entry_point(plain) is plain

@@ -32,7 +32,8 @@ from snakectl.plants.mujoco.model import (
     terrain_heights,
     wheel_loads,
 )
-from snakectl.plants.mujoco.perturbations import (
+from snakectl.plants.mujoco.spec import MAX_SETTLED_SPEED
+from snakectl.plants.physical import (
     FloorSpec,
     PayloadSpec,
     PhysicalPerturbations,
@@ -40,7 +41,6 @@ from snakectl.plants.mujoco.perturbations import (
     RoughnessSpec,
     terrain_grid,
 )
-from snakectl.plants.mujoco.spec import MAX_SETTLED_SPEED
 from snakectl.sim import simulate
 
 ROOT = Path(__file__).resolve().parents[1]

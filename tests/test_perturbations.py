@@ -659,16 +659,160 @@ def test_a_short_snake_on_the_paper_reference_and_a_controller_that_believes_1_m
     assert mb["position_error_max_m"] > 1.3 * ma["position_error_max_m"]
 
 
+# --------------------------------------------------------------------------- continuous time
+
+
+def continuous(overrides: dict | None = None, duration: float = 20.0):
+    """paper_section5 in its own continuous mode (RK4 at 2 kHz), shortened."""
+    ov = {"duration": duration, "outputs.figures": False, "expect": []}
+    ov.update(overrides or {})
+    scen = load_scenario(PAPER, ov)
+    assert scen.spec.control_mode == "continuous"
+    return scen
+
+
+def test_an_identity_channel_on_the_continuous_loop_integrates_the_same_ode():
+    """The perturbed continuous loop (the plant's kinematics (9)-(10) under the law's command,
+    the law on what the channel passes) with every stage the identity is the controller's own
+    closed-loop ODE: the same run to the arithmetic's rounding, not bit for bit (the plant's
+    rate is computed by the plant's function, not the law's)."""
+    scen = continuous()
+    plain = run_with(scen)[0]
+    with_channel = run_with(scen, channel=Channel(PerturbationSpec(), scen.dt, 0))[0]
+    assert plain.completed and with_channel.completed
+    pairs = {
+        "g": (plain.g, with_channel.g),
+        "phi": (plain.phi, with_channel.phi),
+        "alpha": (plain.signal("alpha"), with_channel.signal("alpha")),
+        "z": (plain.z, with_channel.z),
+    }
+    for name, (a, b) in pairs.items():
+        err = np.max(np.abs(a - b)) / np.max(np.abs(a))
+        print(f"\n{name}: max |difference| / max |value| = {err:.2e}")
+        assert err < 1e-11, name
+    assert np.array_equal(with_channel.applied, with_channel.command)
+
+
+def test_a_rate_limit_on_the_continuous_loop_holds_at_every_stage():
+    """Saturation of the joint rates in continuous time: the applied rate never exceeds the limit,
+    the command does, and the tracking degrades as under the 1 kHz hold with the same limit."""
+    limit = 10.0
+    scen = continuous({"perturbations": {"actuator": {"rate_limit_rad_s": limit}}}, duration=44.0)
+    res, _, m = run(scen)
+    assert res.completed
+    assert np.nanmax(np.abs(res.applied)) <= limit and np.nanmax(np.abs(res.phi_dot)) <= limit
+    assert np.nanmax(np.abs(res.command)) > limit
+    zoh = paper({"duration": 44.0, "expect": [], "perturbations": {"actuator": {"rate_limit_rad_s": limit}}})
+    _, _, mz = run(zoh)
+    free = run(continuous(duration=44.0))[2]
+    print(
+        f"\nrate limit {limit} rad/s, t < 44 s: max ||z|| continuous {m['z_norm_max']:.4f}, "
+        f"zoh 1 kHz {mz['z_norm_max']:.4f}, unlimited {free['z_norm_max']:.4f}"
+    )
+    assert m["z_norm_max"] > 2.0 * free["z_norm_max"]
+    assert abs(m["z_norm_max"] - mz["z_norm_max"]) < 0.1 * mz["z_norm_max"]
+
+
+def test_sensor_noise_on_the_continuous_loop_is_drawn_at_the_instants_and_held_over_each_step():
+    """Noise sampled at the control instants: each RK4 step's four stages read the draws of its
+    instant (a counting stage sees each instant four times, the last one once, and the same draw
+    every time); the run is deterministic in the seed and moves with it."""
+    import numba
+
+    from snakectl.control.loop import STAGE
+    from snakectl.sim.channel import Stage
+    from snakectl.sim.continuous import run_continuous
+    from snakectl.sim.zoh import initial_observation
+
+    @numba.njit(STAGE)
+    def count(k, params, state, draws, x):
+        state[2 * k] += 1.0
+        if state[2 * k] == 1.0:
+            state[2 * k + 1] = draws[0]
+        elif state[2 * k + 1] != draws[0]:
+            state[2 * k + 1] = np.nan
+
+    scen = continuous(duration=2.0)
+    stage = Stage("sensing", count, np.empty(0), np.zeros(2 * scen.n_steps), 50.0, draws=1, stream="count")
+    channel = Channel(PerturbationSpec(), scen.dt, 0, stages=[stage])
+    plant, controller, reference = build_plant(scen), scen.build_controller(), scen.reference()
+    obs, _ = initial_observation(plant, reference, channel)
+    controller.reset(obs)
+    # straight to the integrator: simulate refuses a stage with a state on a continuous loop
+    # (a state that moves once per period); this one only counts its calls
+    res = run_continuous(
+        reference,
+        controller.continuous(),
+        controller.signals,
+        obs.g,
+        obs.phi,
+        scen.dt,
+        scen.n_steps,
+        channel=channel,
+        plant_geometry=(plant.gamma, plant.link_length),
+    )
+    assert res.completed
+    calls = channel.sensing.states[0].reshape(-1, 2)
+    # instant 0 is read by the controller's reset too (Channel.start works on a copy)
+    assert np.all(calls[:-1, 0] == 4.0) and calls[-1, 0] == 1.0
+    assert np.all(np.isfinite(calls[:, 1])), "a step's stages read different draws"
+
+    noisy = {"perturbations": {"sensor_noise": {"std": {"x": 0.02, "theta": 0.02, "phi": 0.01}}}}
+    a = run(continuous({**noisy, "seed": 3}))[0]
+    b = run(continuous({**noisy, "seed": 3}))[0]
+    c = run(continuous({**noisy, "seed": 4}))[0]
+    assert np.array_equal(a.z, b.z) and np.array_equal(
+        a.perturbed["measured"], b.perturbed["measured"], equal_nan=True
+    )
+    assert not np.array_equal(a.z, c.z)
+    seen = a.perturbed["measured"][:, 0] - a.g[:, 0]
+    assert 0.018 < np.std(seen) < 0.022  # 40001 draws of 0.02 m
+    assert not np.array_equal(a.z, a.z_measured)  # the metrics are the true snake's
+
+
+def test_a_model_mismatch_on_the_continuous_loop_is_the_short_snake_under_a_1_m_law():
+    """The 0.7 m snake under the law that believes 1 m, in continuous time: the run differs from
+    the agreeing one, as under the 1 kHz hold, by about as much."""
+    short = {"plant.link_length": L_SHORT}
+    agree = run(continuous(short, duration=44.0))[2]
+    wrong = run(
+        continuous({**short, "perturbations": {"model_mismatch": {"link_length": 1.0}}}, duration=44.0)
+    )[2]
+    wrong_zoh = run(
+        paper(
+            {
+                **short,
+                "duration": 44.0,
+                "expect": [],
+                "perturbations": {"model_mismatch": {"link_length": 1.0}},
+            }
+        )
+    )[2]
+    print(
+        f"\nL = {L_SHORT}, t < 44 s: max ||z|| agreeing {agree['z_norm_max']:.4f}, believing 1 m "
+        f"{wrong['z_norm_max']:.4f} (zoh 1 kHz {wrong_zoh['z_norm_max']:.4f})"
+    )
+    assert wrong["z_norm_max"] > 1.5 * agree["z_norm_max"]
+    assert abs(wrong["z_norm_max"] - wrong_zoh["z_norm_max"]) < 0.1 * wrong_zoh["z_norm_max"]
+
+
 # --------------------------------------------------------------------------- 7. bad input
 
 
 REFUSED = [
     pytest.param(
         PAPER,
-        {"perturbations": {"sensor_noise": {"std": {"x": 0.01}}}},
-        "perturbations",
+        {"perturbations": {"delay": {"measurement_s": 0.0005}}},
+        "perturbations.delay.measurement_s",
+        ("continuous", "FIFO", "control_mode: zoh"),
+        id="a_delay_on_a_continuous_run",
+    ),
+    pytest.param(
+        PAPER,
+        {"perturbations": {"actuator": {"rate_limit_rad_s": 20.0, "slew_limit_rad_s2": 500.0}}},
+        "perturbations.actuator.slew_limit_rad_s2",
         ("continuous", "control_mode: zoh"),
-        id="on_a_continuous_run",
+        id="a_slew_limit_on_a_continuous_run",
     ),
     pytest.param(
         PAPER,

@@ -132,9 +132,10 @@ class CompiledController:
     rate_base : ndarray
         Their values at ratio 1 (the controller's spec).
     error : numba dispatcher, optional
-        ``error(meas, g_r, eta_r, params, state, z_out)``: the tracking error z of a measurement
-        at the current state, the state unchanged (what :meth:`Controller.error` computes), for a
-        loop whose controller reads a perturbed measurement; None: the controller has none.
+        ``error(meas, g_r, eta_r, params, state, y, z_out)``: the tracking error z of a
+        measurement at the instant's state (what :meth:`Controller.error` computes before the
+        command), called after ``step`` with the instant's output ``y``, for a loop whose
+        controller reads a perturbed measurement; None: the controller has none.
 
     ``step`` and ``error`` are compiled for the signatures of :mod:`snakectl.control.loop`
     (``STEP``, ``ERROR``) on construction, if they were not already: the compiled loops take them
@@ -185,6 +186,13 @@ class ContinuousForm:
         The controller's state at t = 0 (after :meth:`Controller.reset`).
     rate_slots, rate_base : ndarray
         As for :class:`CompiledController`: set at every stage from the stage's ratio.
+    error : numba dispatcher, optional
+        As for :class:`CompiledController` (``out`` of ``rhs`` as its ``y``): the true state's
+        z of a perturbed continuous-time run.
+    geometry : (float, float), optional
+        (gamma* rad, L m) of the snake that ``rhs`` takes for the plant's part of the loop; a loop
+        on a plant of another geometry (a model mismatch) integrates the plant's true kinematics
+        instead. None: the controller has no model of the snake.
     """
 
     rhs: Callable
@@ -193,6 +201,12 @@ class ContinuousForm:
     state: np.ndarray
     rate_slots: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
     rate_base: np.ndarray = field(default_factory=lambda: np.empty(0))
+    error: Callable | None = None
+    geometry: tuple[float, float] | None = None
+
+    def __post_init__(self):
+        if self.error is not None:
+            object.__setattr__(self, "error", as_kernel(self.error, ERROR))
 
 
 @runtime_checkable

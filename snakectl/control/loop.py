@@ -59,8 +59,11 @@ _IV = types.int64[::1]
 #: A controller's kernel: ``step(t, meas, g_r, v_r, eta_r, eta_r_dot, params, state, dt, out)``
 #: writes its output vector into ``out`` and moves ``state`` to ``t + dt`` (t, dt in s).
 STEP = types.void(_F, _V, _V, _V, _V, _V, _V, _V, _F, _V)
-#: A controller's tracking error: ``error(meas, g_r, eta_r, params, state, z_out)``, state unchanged.
-ERROR = types.void(_V, _V, _V, _V, _V, _V)
+#: A controller's tracking error of a measurement at the instant: ``error(meas, g_r, eta_r, params,
+#: state, y, z_out)``, called after ``step`` with the instant's output ``y`` (computed at the state
+#: before the step moved it on), so that a controller can reuse what y holds of that state (the TF
+#: law: its transverse function value f) instead of evaluating it again.
+ERROR = types.void(_V, _V, _V, _V, _V, _V, _V)
 #: A channel stage: ``stage(k, params, state, draws, x)`` moves x (a measurement, or the two joint
 #: rates) in place at the run's control instant k, with the instant's standard normal draws.
 STAGE = types.void(_I, _V, _V, _V, _V)
@@ -99,7 +102,7 @@ def identity_stage(k, params, state, draws, x):
 
 
 @jit_signature(ERROR)
-def no_error(meas, g_r, eta_r, params, state, z_out):
+def no_error(meas, g_r, eta_r, params, state, y, z_out):
     """The tracking error of a controller without one: NaN."""
     z_out[:] = np.nan
 

@@ -766,6 +766,44 @@ def _singular_shape(phi, margin):
     return near_singular(phi[0], phi[1], margin) or abs(det_A_phi(phi)) < 1e-9
 
 
+def _check_continuous(scen: Scenario):
+    """What of ``perturbations:`` a continuous-time loop cannot take: a state that moves once per
+    control period (a delay's FIFO, a slew limit, a plugin stage with a state) needs the periods
+    of a digital loop; noise, bias, quantisation, a rate limit and a model mismatch act at every
+    RK4 stage (the draws of the step's instant held over it)."""
+    path, p = str(scen.path), scen.perturbations
+    fix = "use control_mode: zoh (a digital controller, whose periods these act on), or remove the key."
+    for key in ("measurement_s", "actuation_s"):
+        if getattr(p.delay, key):
+            raise ScenarioError(
+                path,
+                f"perturbations.delay.{key}",
+                "a delay is a FIFO of whole control periods; a 'continuous' run integrates the closed loop "
+                "as one ODE and has no periods to delay by.",
+                fix,
+            )
+    if p.actuator.slew_limit_rad_s2 is not None:
+        raise ScenarioError(
+            path,
+            "perturbations.actuator.slew_limit_rad_s2",
+            "a slew limit bounds the change of the applied joint rate from one control period to the "
+            "next; a 'continuous' run has no periods (a rate limit it takes: it saturates the rate at "
+            "every RK4 stage).",
+            fix,
+        )
+    channel = scen.channel()
+    for side in () if channel is None else (channel.sensing, channel.actuation):
+        for stage in side.stages:
+            if stage.state.size:
+                raise ScenarioError(
+                    path,
+                    "perturbations",
+                    f"the {stage.side} stage {stage.kernel.__name__} has a state that moves once per "
+                    "control period; a 'continuous' run has no periods.",
+                    fix,
+                )
+
+
 def check_perturbations(scen: Scenario):
     """The checks of ``perturbations:`` that need the rest of the scenario; returns the physical
     (MuJoCo-only) part for the plant's own validation, or None when it is empty."""
@@ -774,14 +812,8 @@ def check_perturbations(scen: Scenario):
     p = spec.perturbations
     if p == type(p)():
         return None
-    if spec.control_mode != "zoh":
-        raise ScenarioError(
-            path,
-            "perturbations",
-            "perturbations act between the plant and a digital controller; a 'continuous' run has no "
-            "measurement or command to perturb.",
-            "use control_mode: zoh, or remove the perturbations block.",
-        )
+    if spec.control_mode == "continuous":
+        _check_continuous(scen)
     for key in ("measurement_s", "actuation_s"):
         value = getattr(p.delay, key)
         if delay_periods(value, scen.dt) is None:

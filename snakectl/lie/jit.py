@@ -136,4 +136,16 @@ def jit_signature(signature):
     return numba.njit(signature, cache=True, nogil=True, fastmath=False, error_model="numpy")
 
 
-__all__ = ["CACHE_GRACE", "KEEP_CACHES", "jit", "jit_inline", "jit_signature", "prune_caches"]
+def entry_point(kernel):
+    """The compiled entry of a kernel of one signature (:func:`jit_signature`), for a caller in
+    Python: the dispatcher types every argument at every call to choose an overload, which for
+    the loops' records (some 60 arrays and 14 first-class functions) costs about 3 ms a call,
+    where the entry point only unboxes them (about 0.7 ms). The kernel itself if it has not
+    exactly one overload."""
+    overloads = getattr(kernel, "overloads", None)
+    if overloads is None or len(overloads) != 1:
+        return kernel
+    return next(iter(overloads.values())).entry_point
+
+
+__all__ = ["CACHE_GRACE", "KEEP_CACHES", "entry_point", "jit", "jit_inline", "jit_signature", "prune_caches"]

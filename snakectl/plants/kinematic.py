@@ -22,7 +22,7 @@ from snakectl.core.registry import register
 from snakectl.core.spec import Spec, bounded
 from snakectl.core.stop import Status, Stop, StopReason
 from snakectl.kinematics.snake import det_A_phi
-from snakectl.lie.jit import jit, jit_signature
+from snakectl.lie.jit import entry_point, jit, jit_signature
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Geometry, PlantError
 
 _V = types.float64[::1]
@@ -52,7 +52,9 @@ class KinematicPlantSpec(Spec):
 
 
 @jit
-def _pose_rate(theta, phi, u, gamma, link_length):
+def pose_rate(theta, phi, u, gamma, link_length):
+    """The pose rate (x_dot m/s, y_dot m/s, theta_dot rad/s) of R_c under the joint rates u (rad/s)
+    at heading theta (rad) and shape phi (rad): ``X(g) C_gamma A_phi,L(phi)^-1 u``, (9)-(10)."""
     a00 = math.sin(phi[0])
     a01 = -1.0 - math.cos(phi[0])
     a10 = -math.sin(phi[1])
@@ -128,22 +130,22 @@ def integrate_hold(state, u, dt, gamma, max_phi_step, link_length):
     for i in range(n):
         t0 = i * h
         p[:] = phi0 + u * t0
-        k1x, k1y, k1t = _pose_rate(th, p, u, gamma, link_length)
+        k1x, k1y, k1t = pose_rate(th, p, u, gamma, link_length)
         p[:] = phi0 + u * (t0 + 0.5 * h)
         dm = abs(det_A_phi(p))
         if dm < det_min:
             det_min = dm
         if dm < DET_FLOOR:
             return 0.0
-        k2x, k2y, k2t = _pose_rate(th + 0.5 * h * k1t, p, u, gamma, link_length)
-        k3x, k3y, k3t = _pose_rate(th + 0.5 * h * k2t, p, u, gamma, link_length)
+        k2x, k2y, k2t = pose_rate(th + 0.5 * h * k1t, p, u, gamma, link_length)
+        k3x, k3y, k3t = pose_rate(th + 0.5 * h * k2t, p, u, gamma, link_length)
         p[:] = phi0 + u * (t0 + h)
         dm = abs(det_A_phi(p))
         if dm < det_min:
             det_min = dm
         if dm < DET_FLOOR:
             return 0.0
-        k4x, k4y, k4t = _pose_rate(th + h * k3t, p, u, gamma, link_length)
+        k4x, k4y, k4t = pose_rate(th + h * k3t, p, u, gamma, link_length)
         x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
         y += h / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
         th += h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
@@ -182,6 +184,10 @@ def zoh_chunk(j0, j1, x, geo, clock, instant, loop):
             if not math.isfinite(x[i]):
                 return j + 1, Status.NON_FINITE_STATE
     return j1, Status.OK
+
+
+#: :func:`zoh_chunk`'s compiled entry (:func:`~snakectl.lie.jit.entry_point`: no typing of the record).
+_ZOH_CHUNK = entry_point(zoh_chunk)
 
 
 class KinematicPlant:
@@ -271,7 +277,7 @@ class KinematicPlant:
         dt = loop[5][0]
         geo = np.array([self.gamma, self.max_phi_step, self.link_length, dt])
         clock = np.array([self.time])
-        j_new, code = zoh_chunk(j, j1, self._state, geo, clock, instant, loop)
+        j_new, code = _ZOH_CHUNK(j, j1, self._state, geo, clock, instant, loop)
         self.time = float(clock[0])
         code = Status(code)
         if code in (Status.SINGULAR_IN_HOLD, Status.NON_FINITE_STATE):
@@ -288,4 +294,4 @@ register(
     summary="the exact kinematic model (9)-(10)",
 )
 
-__all__ = ["DET_FLOOR", "KinematicPlant", "KinematicPlantSpec", "integrate_hold"]
+__all__ = ["DET_FLOOR", "KinematicPlant", "KinematicPlantSpec", "integrate_hold", "pose_rate"]

@@ -39,7 +39,7 @@ from snakectl.core.rng import stream
 from snakectl.core.spec import Spec, Vec2, bounded
 from snakectl.lie.jit import jit_signature
 from snakectl.plants.base import M_PHI, STATE_SIZE
-from snakectl.plants.mujoco.perturbations import FloorSpec, PayloadSpec, PhysicalPerturbations, PushSpec
+from snakectl.plants.physical import FloorSpec, PayloadSpec, PhysicalPerturbations, PushSpec
 from snakectl.sim.instant import run_side
 
 _NonNeg = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
@@ -283,6 +283,14 @@ def limit_stage(k, params, state, draws, x):
         x[i] = state[i]
 
 
+@jit_signature(STAGE)
+def saturate_stage(k, params, state, draws, x):
+    """Saturation of each joint rate at params[0], rad/s (a rate limit without a slew limit)."""
+    rate = params[0]
+    for i in range(2):
+        x[i] = min(max(x[i], -rate), rate)
+
+
 @dataclass(frozen=True)
 class Stage:
     """One compiled stage of the channel, as a perturbation term builds it.
@@ -335,7 +343,12 @@ def builtin_stages(spec: PerturbationSpec, dt: float) -> list[Stage]:
     if da:
         out.append(Stage("actuation", delay_stage, np.zeros(1), np.zeros((da + 1) * 2), 10.0))
     a = spec.actuator
-    if a.rate_limit_rad_s is not None or a.slew_limit_rad_s2 is not None:
+    if a.slew_limit_rad_s2 is None and a.rate_limit_rad_s is not None:
+        # stateless: the numbers of limit_stage with no slew limit, and a stage a continuous loop takes
+        out.append(
+            Stage("actuation", saturate_stage, np.array([float(a.rate_limit_rad_s)]), np.empty(0), 90.0)
+        )
+    elif a.slew_limit_rad_s2 is not None:
         rate = math.inf if a.rate_limit_rad_s is None else float(a.rate_limit_rad_s)
         step = math.inf if a.slew_limit_rad_s2 is None else _step_limit(a.slew_limit_rad_s2, dt)
         out.append(Stage("actuation", limit_stage, np.array([step, rate]), np.zeros(2), 90.0))
@@ -388,7 +401,7 @@ class _Side:
         return (
             n,
             tuple(s.kernel for s in self.stages) + (identity_stage,) * pad,
-            tuple(s.params for s in self.stages) + (_EMPTY,) * pad,
+            tuple(np.ascontiguousarray(s.params, dtype=float) for s in self.stages) + (_EMPTY,) * pad,
             tuple(states) + (_EMPTY,) * pad,
             tuple(draws) + (_NO_DRAWS,) * pad,
         )

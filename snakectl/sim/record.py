@@ -10,11 +10,14 @@ the samples it records.
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
 
-from snakectl.core.stop import Stop, StopReason
+from snakectl.core import signals
+from snakectl.core.stop import Stop, StopReason, interrupted_stop
 from snakectl.sim.result import RunResult
 
 #: Control instants per chunk (about 0.4 kB each at the control rate: some 7 MB a chunk).
@@ -117,4 +120,61 @@ def _allocate(like: RunResult, n: int) -> RunResult:
     )
 
 
-__all__ = ["CHUNK", "Recorder"]
+#: ``prepare(k0, k1) -> chunk``: what a loop's chunk of instants k0 .. k1-1 needs, made before the
+#: chunk is timed (its reference samples, its buffers, its records).
+ChunkPreparer = Callable[[int, int], object]
+#: ``run(chunk) -> (m, stop, build)``: the chunk run, m instants of it recorded, the stop it found
+#: or None, and ``build(wall_s)``, the chunk's RunResult.
+ChunkRunner = Callable[[object], tuple[int, "Stop | None", Callable[[float], RunResult]]]
+
+
+def drive_chunks(
+    n: int, dt: float, prepare: ChunkPreparer, run: ChunkRunner, record_stride: int = 1, on_chunk=None
+) -> RunResult:
+    """Run a loop chunk by chunk and keep what it records: the chunk driver of every loop.
+
+    Parameters
+    ----------
+    n : int
+        The run's control instants.
+    dt : float
+        Control period (or step), s: where an interrupt between chunks stopped the run.
+    prepare : callable
+        :data:`ChunkPreparer`: the set-up of a chunk of at most :data:`CHUNK` instants.
+    run : callable
+        :data:`ChunkRunner`: the loop over that chunk, the part the run's wall time counts.
+    record_stride : int
+        Keep every ``record_stride``-th sample and the last.
+    on_chunk : callable, optional
+        ``on_chunk(k0, chunk)`` with each chunk at the full rate, in order.
+
+    Returns
+    -------
+    RunResult
+        The kept samples up to the first stop; its ``wall_s`` is the loop's own time, s (the
+        chunks' runs, not their set-up nor the sinks). The sinks receive a chunk whole or not at
+        all: a signal that arrives while they fold it waits for them.
+    """
+    recorder = Recorder(record_stride, n)
+    why = None
+    k0 = 0
+    wall = 0.0
+    try:
+        while k0 < n and why is None:
+            chunk_in = prepare(k0, min(n, k0 + CHUNK))
+            wall0 = time.perf_counter()
+            m, why, build = run(chunk_in)
+            wall += time.perf_counter() - wall0
+            with signals.atomic():
+                if m > 0:
+                    chunk = build(wall)
+                    recorder(k0, chunk)
+                    if on_chunk is not None:
+                        on_chunk(k0, chunk)
+                k0 += m
+    except KeyboardInterrupt:  # between chunks
+        why = interrupted_stop(max(0, k0 - 1) * dt)
+    return recorder.result(why, wall)  # re-raises the interrupt if it came before any sample
+
+
+__all__ = ["CHUNK", "ChunkPreparer", "ChunkRunner", "Recorder", "drive_chunks"]

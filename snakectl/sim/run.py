@@ -7,7 +7,7 @@ from snakectl.plants.base import M_G, M_PHI, Plant
 from snakectl.reference.clock import ClockedReference
 from snakectl.reference.table import Reference
 from snakectl.sim.channel import Channel
-from snakectl.sim.continuous import run_continuous
+from snakectl.sim.continuous import continuous_problem, run_continuous
 from snakectl.sim.result import RunResult
 from snakectl.sim.stop import StopSpec
 from snakectl.sim.zoh import initial_observation, run_zoh
@@ -60,8 +60,11 @@ def simulate(
         ``on_chunk(k0, chunk)`` with each chunk of the run at the full control rate, in order
         (:mod:`snakectl.sim.record`): how a long run is analysed without holding it.
     channel : Channel, optional
-        Sensors, delays and actuator limits between plant and controller (``zoh`` only);
-        started here on the plant's state at t = 0.
+        Sensors, delays and actuator limits between plant and controller, started here on the
+        plant's state at t = 0. ``continuous``: stateless stages only (noise, bias, quantisation,
+        a rate limit), each sampled at the step's control instant and held over its RK4 stages; a
+        controller whose model of the snake is not the plant's (a model mismatch) is integrated
+        against the plant's true kinematics.
 
     Returns
     -------
@@ -72,8 +75,11 @@ def simulate(
     """
     if mode not in CONTROL_MODES:
         raise ValueError(f"mode must be one of {CONTROL_MODES}, got {mode!r}")
-    if channel is not None and mode != "zoh":
-        raise ValueError("perturbations act on a zero-order-hold loop only")
+    if channel is not None and mode == "continuous" and (why := continuous_problem(channel)):
+        raise ValueError(
+            f"the channel's stage {why} has a state that moves once per control period; "
+            "a continuous-time loop has none"
+        )
     obs, meas = initial_observation(plant, reference, channel)
     initial = {
         "g0": meas[M_G : M_G + 3].tolist(),
@@ -85,38 +91,28 @@ def simulate(
     if channel is not None:
         initial["g0_measured"] = obs.g.tolist()
         initial["phi0_measured"] = obs.phi.tolist()
+    common = {
+        "stop": stop,
+        "progress": progress,
+        "record_stride": record_stride,
+        "on_chunk": on_chunk,
+        "channel": channel,
+    }
     if mode == "continuous":
         form = controller.continuous()
         if form is None:
             raise ValueError(f"the {controller.name} controller has no continuous-time form")
-        result = run_continuous(
-            reference,
-            form,
-            controller.signals,
-            obs.g,
-            obs.phi,
-            dt,
-            n_steps,
-            stop=stop,
-            progress=progress,
-            record_stride=record_stride,
-            on_chunk=on_chunk,
-        )
+        loop = (reference, form, controller.signals, obs.g, obs.phi, dt, n_steps)
+        result = run_continuous(*loop, plant_geometry=_geometry(plant), **common)
     else:
-        result = run_zoh(
-            plant,
-            controller,
-            reference,
-            dt,
-            n_steps,
-            stop=stop,
-            progress=progress,
-            compiled=compiled,
-            record_stride=record_stride,
-            on_chunk=on_chunk,
-            channel=channel,
-        )
+        result = run_zoh(plant, controller, reference, dt, n_steps, compiled=compiled, **common)
     return result, initial
+
+
+def _geometry(plant: Plant) -> tuple[float, float] | None:
+    """(gamma* rad, L m) of a plant that states them (the kinematic model), or None."""
+    gamma, length = getattr(plant, "gamma", None), getattr(plant, "link_length", None)
+    return None if gamma is None or length is None else (float(gamma), float(length))
 
 
 __all__ = ["CONTROL_MODES", "initial_observation", "simulate"]

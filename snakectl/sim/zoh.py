@@ -33,7 +33,7 @@ from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Plant, Plant
 from snakectl.reference.table import Reference, ReferenceSamples
 from snakectl.sim.channel import Channel
 from snakectl.sim.instant import ON_SAMPLE, control_instant
-from snakectl.sim.record import CHUNK, Recorder
+from snakectl.sim.record import CHUNK, drive_chunks
 from snakectl.sim.result import RunResult
 from snakectl.sim.stop import Stop, StopSpec, interrupted_stop, non_finite_stop, shape_stop
 
@@ -113,63 +113,43 @@ def run_zoh(
     """
     stop = StopSpec() if stop is None else stop
     n, chunk_of = _chunk_source(ref, n_steps, dt)
-
     kernel = controller.compiled() if compiled and hasattr(plant, "run_compiled") else None
     loop = (
         None
         if kernel is None
         else CompiledLoop(kernel, channel, controller.signals, dt, stop.singular_margin)
     )
-    recorder = Recorder(record_stride, n)
     width = controller.signals.size
-    why = None
-    k0 = 0
-    wall = 0.0
     every = max(1, n // 100)
-    try:
-        while k0 < n and why is None:
-            k1 = min(n, k0 + CHUNK)
-            cref = chunk_of(k0, k1)
-            final = k1 == n
-            tns = np.zeros(k1 - k0, dtype=np.int64)
-            wall0 = time.perf_counter()
-            if loop is not None:
-                record, state, ctrl, pert = loop.chunk(cref, k0, final)
-                m, why = run_chunk(plant, record, tns, k0, n, progress)
-            else:
-                state = np.full((k1 - k0, STATE_SIZE), np.nan)
-                ctrl = np.full((k1 - k0, width), np.nan)
-                pert = None if channel is None else _perturbed_buffers(k1 - k0, controller)
-                m, why = _run_python(
-                    plant,
-                    controller,
-                    cref,
-                    dt,
-                    stop,
-                    state,
-                    ctrl,
-                    tns,
-                    final,
-                    k0,
-                    n,
-                    progress,
-                    every,
-                    channel,
-                    pert,
-                )
-            wall += time.perf_counter() - wall0
-            with signals.atomic():  # the sinks fold a chunk whole, or a signal waits for them
-                if m > 0:
-                    chunk = RunResult.from_buffers(
-                        cref, state, ctrl, controller.signals, tns, m, why, wall, perturbed=pert
-                    )
-                    recorder(k0, chunk)
-                    if on_chunk is not None:
-                        on_chunk(k0, chunk)
-                k0 += m
-    except KeyboardInterrupt:  # between chunks
-        why = interrupted_stop(max(0, k0 - 1) * dt)
-    return recorder.result(why, wall)  # re-raises the interrupt if it came before any sample
+
+    def prepare(k0, k1):
+        cref = chunk_of(k0, k1)
+        tns = np.zeros(k1 - k0, dtype=np.int64)
+        if loop is not None:
+            return (k0, k1, cref, tns, *loop.chunk(cref, k0, k1 == n))
+        state = np.full((k1 - k0, STATE_SIZE), np.nan)
+        ctrl = np.full((k1 - k0, width), np.nan)
+        pert = None if channel is None else _perturbed_buffers(k1 - k0, controller)
+        return (k0, k1, cref, tns, None, state, ctrl, pert)
+
+    def run(chunk):
+        k0, k1, cref, tns, record, state, ctrl, pert = chunk
+        if record is not None:
+            m, why = run_chunk(plant, record, tns, k0, n, progress)
+        else:
+            bufs = (state, ctrl, tns, pert)
+            m, why = _run_python(
+                plant, controller, cref, dt, stop, bufs, (k0, n, k1 == n), progress, every, channel
+            )
+        return (
+            m,
+            why,
+            lambda wall: RunResult.from_buffers(
+                cref, state, ctrl, controller.signals, tns, m, why, wall, perturbed=pert
+            ),
+        )
+
+    return drive_chunks(n, dt, prepare, run, record_stride, on_chunk)
 
 
 def _chunk_source(ref, n_steps, dt):
@@ -294,10 +274,12 @@ def _perturbed_buffers(m: int, controller) -> dict:
     return out
 
 
-def _run_python(
-    plant, controller, ref, dt, stop, state, ctrl, tns, final, k0, n, progress, every, channel=None, pert=None
-):
-    """The instants of one chunk; returns (samples recorded, stop or None)."""
+def _run_python(plant, controller, ref, dt, stop, buffers, where, progress, every, channel=None):
+    """The instants of one chunk; returns (samples recorded, stop or None). ``buffers``: (state,
+    ctrl, tns, perturbed or None), written; ``where``: (the chunk's first instant, the run's
+    instants, whether the chunk ends the run)."""
+    state, ctrl, tns, pert = buffers
+    k0, n, final = where
     m = ref.t.size
     meas = np.empty(STATE_SIZE)
     seen = meas if channel is None else np.empty(STATE_SIZE)  # what the controller reads

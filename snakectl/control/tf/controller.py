@@ -112,7 +112,15 @@ class TFController(ControllerBase):
 
     def continuous(self) -> ContinuousForm:
         """The closed loop with the kinematic model (:mod:`snakectl.control.tf.continuous`)."""
-        return ContinuousForm(closed_loop_rhs, project, self.params, self.alpha, *self._rates())
+        return ContinuousForm(
+            closed_loop_rhs,
+            project,
+            self.params,
+            self.alpha,
+            *self._rates(),
+            error=error_kernel,
+            geometry=(float(self.spec.gamma), float(self.spec.link_length)),
+        )
 
     def _rates(self):
         """The gains' entries of :attr:`params` and their values at ratio 1 (:meth:`rescale_time`)."""

@@ -319,9 +319,26 @@ def tracking_error(meas, g_r, eta_r, cp, alpha, z_out):
 
 
 @jit_signature(ERROR)
-def error_kernel(meas, g_r, eta_r, cp, alpha, z_out):
-    """:func:`tracking_error` compiled for :data:`snakectl.control.loop.ERROR`."""
-    tracking_error(meas, g_r, eta_r, cp, alpha, z_out)
+def error_kernel(meas, g_r, eta_r, cp, alpha, y, z_out):
+    """The tracking error z = (z_g, z_eta) of a measurement, compiled for
+    :data:`snakectl.control.loop.ERROR`: from the transverse function value f of the instant's
+    output y (the law evaluated it at alpha before the step), by the operations of
+    :func:`_error_terms`, so that the numbers are those of :func:`tracking_error` at that alpha
+    without evaluating f again."""
+    ws = np.empty(3 + 2 + 3)
+    g_t, at = take(ws, 0, 3)
+    eta_t, at = take(ws, at, 2)
+    f_g_inv, at = take(ws, at, 3)
+    f = y[O_F : O_F + 5]
+    se2.compose_to(se2.inverse_to(g_r, f_g_inv), meas[0:3], g_t)
+    g_t[2] = se2.wrap_angle(g_t[2])
+    eta_t[0] = math.tan(0.5 * meas[3]) - eta_r[0]
+    eta_t[1] = math.tan(0.5 * meas[4]) - eta_r[1]
+    se2.inverse_to(f[:3], f_g_inv)
+    se2.compose_to(g_t, f_g_inv, z_out[0:3])
+    z_out[2] = se2.wrap_angle(z_out[2])
+    z_out[3] = eta_t[0] - f[3]
+    z_out[4] = eta_t[1] - f[4]
 
 
 @jit

@@ -24,7 +24,7 @@ from numba import types
 
 from snakectl.control.loop import INSTANT, LOOP
 from snakectl.core.stop import Status
-from snakectl.lie.jit import jit_signature
+from snakectl.lie.jit import entry_point, jit_signature
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE
 
 
@@ -213,3 +213,8 @@ def zoh_chunk(j0, j1, n_sub, phys, pending, instant, loop):
             pending[0] = n_sub - done
             return j + 1, code
     return j1, Status.OK
+
+
+#: :func:`zoh_chunk`'s compiled entry, for its caller in Python (:func:`~snakectl.lie.jit.entry_point`:
+#: no typing of the loop's record at every call).
+ZOH_CHUNK_ENTRY = entry_point(zoh_chunk)

@@ -20,7 +20,7 @@ the net contact force of ``reduce="netforce"``, which MuJoCo expresses in the *w
 the normal pointing from the wheel to the floor: it is the force the wheel exerts on the floor,
 so the wheel's normal load is minus its z component (:func:`wheel_loads`).
 
-The MuJoCo-only perturbations (:class:`~snakectl.plants.mujoco.perturbations.PhysicalPerturbations`)
+The MuJoCo-only perturbations (:class:`~snakectl.plants.physical.PhysicalPerturbations`)
 are edits of the same tree (:func:`perturb_mjcf`): per-wheel friction on the wheel collision
 geoms, which get ``priority="1"`` so that a contact takes the wheel's friction rather than the
 larger of wheel and floor; payloads as welded child bodies of the segments; a slope as tilted
@@ -50,13 +50,13 @@ with warnings.catch_warnings():
 
 from snakectl.core.rng import stream
 from snakectl.plants.base import SEGMENTS, WHEELS
-from snakectl.plants.mujoco.perturbations import (
+from snakectl.plants.mujoco.spec import LINK_RADIUS, WHEEL_WIDTH, MujocoPlantSpec
+from snakectl.plants.physical import (
     MAX_TERRAIN_POINTS,
     PhysicalPerturbations,
     RoughnessSpec,
     terrain_grid,
 )
-from snakectl.plants.mujoco.spec import LINK_RADIUS, WHEEL_WIDTH, MujocoPlantSpec
 
 #: Folder of the MJCF files: package data beside this module (dm_control.mjcf resolves the
 #: scene's include against it, so it must be a folder on disk, as it is in an installed wheel).

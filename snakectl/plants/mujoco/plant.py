@@ -46,8 +46,8 @@ from snakectl.plants.mujoco.model import (
     snake_index,
     terrain_heights,
 )
-from snakectl.plants.mujoco.perturbations import PhysicalPerturbations
 from snakectl.plants.mujoco.spec import LINK_RADIUS, WHEEL_WIDTH, MujocoPlantSpec, physics_substeps
+from snakectl.plants.physical import PhysicalPerturbations
 
 #: Rows per block of the slip log (it grows block by block).
 _BLOCK = 8192
@@ -581,7 +581,7 @@ class MujocoPlant:
                 j1 = min(j1, j + max(1, (b - self._steps) // sched.n_sub))
         steps0 = self._steps
         n_sub = physics_substeps(dt, self.timestep)
-        j_new, code = K.zoh_chunk(j, j1, n_sub, self._physics_state(), self._pending, instant, loop)
+        j_new, code = K.ZOH_CHUNK_ENTRY(j, j1, n_sub, self._physics_state(), self._pending, instant, loop)
         code = Status(code)
         self.time = self._steps * self.timestep
         if active:

@@ -16,7 +16,7 @@ from pydantic import Field, ValidationInfo, field_validator
 from snakectl.core import registry
 from snakectl.core.spec import Spec, bounded
 from snakectl.plants.base import Geometry, PlantError
-from snakectl.plants.mujoco.perturbations import MAX_TERRAIN_POINTS, PUSH_BODIES, terrain_grid
+from snakectl.plants.physical import MAX_TERRAIN_POINTS, PUSH_BODIES, terrain_grid
 
 _DEFAULT = Geometry()
 #: Width of a wheel, m: visual, and used for its inertia (fixed: it does not affect the contact).
@@ -148,6 +148,35 @@ class MujocoPlantSpec(Spec):
             ``perturbations.<its key>`` (e.g. ``perturbations.floor.roughness.wavelength_m``),
             for the caller to place in the scenario.
         """
+        found = self._budget_problem(dt, duration)
+        if found is not None:
+            return found
+        if physical is not None and physical.is_null():
+            physical = None
+        if physical is not None:
+            found = self._perturbation_problem(physical, duration, g0, dt)
+            if found is not None:
+                return found
+        plant, found = self._build_for_validation(gamma, physical, seed)
+        if found is not None:
+            return found
+        total = (self.settle_s + duration) / self.timestep
+        stride = plant.log_stride
+        rows = total / stride
+        nbytes = rows * plant.layout.width * 8.0
+        if nbytes > MAX_SLIP_LOG_BYTES:
+            return (
+                "slip_rate_hz",
+                f"the slip log would hold {rows:.3g} rows of {plant.layout.width} numbers "
+                f"({nbytes / 2**30:.3g} GiB), more than the {MAX_SLIP_LOG_BYTES / 2**30:g} GiB allowed",
+                "set plant.slip_rate_hz (e.g. 100) or shorten the run.",
+            )
+        if self.settle_s / self.timestep <= MAX_VALIDATION_SETTLE_STEPS:
+            return self._settle_problem(plant, g0, phi0, physical)
+        return None
+
+    def _budget_problem(self, dt: float, duration: float):
+        """The physics steps a control period (dt s) and a run (duration s) would take, bounded."""
         per_period = physics_substeps(dt, self.timestep)
         if per_period > MAX_SUBSTEPS:
             return (
@@ -171,64 +200,55 @@ class MujocoPlantSpec(Spec):
                 f"{1.0 / self.timestep:g} Hz",
                 f"set plant.slip_rate_hz <= {1.0 / self.timestep:g}, or null for every physics step.",
             )
-        if physical is not None and physical.is_null():
-            physical = None
-        if physical is not None:
-            found = self._perturbation_problem(physical, duration, g0, dt)
-            if found is not None:
-                return found
+        return None
+
+    def _build_for_validation(self, gamma: float, physical, seed: int):
+        """(the plant compiled as a run compiles it, None), or (None, the (key, problem, fix) of
+        MuJoCo's refusal)."""
         # built as a run builds it, through the registry: the settings do not import the plant
         # that imports them (snakectl/plants/mujoco/__init__.py registers the factory)
         build = registry.get("plant", self.type).factory
         try:
-            plant = build(self, gamma, physical=physical, seed=seed)
+            return build(self, gamma, physical=physical, seed=seed), None
         except ValueError as exc:  # MuJoCo's compiler: name the setting behind the element
             text = " ".join(str(exc).split())
             if "'payload_" in text:
-                return (
+                return None, (
                     "perturbations.payload",
                     f"MuJoCo does not compile the model with the payload ({text})",
                     "raise the payload's mass_kg (MuJoCo refuses masses and inertias below 1e-15).",
                 )
-            return _compile_key(text), f"MuJoCo does not compile the model ({text})", _COMPILE_FIX
-        stride = plant.log_stride
-        rows = total / stride
-        nbytes = rows * plant.layout.width * 8.0
-        if nbytes > MAX_SLIP_LOG_BYTES:
-            return (
-                "slip_rate_hz",
-                f"the slip log would hold {rows:.3g} rows of {plant.layout.width} numbers "
-                f"({nbytes / 2**30:.3g} GiB), more than the {MAX_SLIP_LOG_BYTES / 2**30:g} GiB allowed",
-                "set plant.slip_rate_hz (e.g. 100) or shorten the run.",
-            )
-        if self.settle_s / self.timestep <= MAX_VALIDATION_SETTLE_STEPS:
-            try:
-                plant.reset(g0, phi0)
-            except PlantError as exc:
-                if physical is not None:
-                    return (
-                        "perturbations",
-                        f"with its perturbations, the snake does not settle on its wheels in settle_s = "
-                        f"{self.settle_s:g} s ({exc})",
-                        _PERTURBED_SETTLE_FIX,
-                    )
-                return (
-                    None,
-                    f"the snake does not settle on its wheels in settle_s = {self.settle_s:g} s ({exc})",
-                    "keep the masses, friction, wheel radius, contact settings and timestep near their "
-                    "defaults (docs/physics.md).",
-                )
+            return None, (_compile_key(text), f"MuJoCo does not compile the model ({text})", _COMPILE_FIX)
+
+    def _settle_problem(self, plant, g0, phi0, physical):
+        """Whether the compiled snake settles on its wheels (and, perturbed, comes to rest)."""
+        try:
+            plant.reset(g0, phi0)
+        except PlantError as exc:
             if physical is not None:
-                a = plant.index.root_dof
-                speed = float(np.linalg.norm(plant.data.qvel[a : a + 3]))
-                if speed > MAX_SETTLED_SPEED:
-                    slope = physical.floor is not None and physical.floor.slope_deg > 0.0
-                    return (
-                        "perturbations.floor.slope_deg" if slope else "perturbations",
-                        f"with its perturbations, the snake still moves at {speed:.3g} m/s after settling "
-                        f"for settle_s = {self.settle_s:g} s (it slides or rolls away at rest)",
-                        _PERTURBED_SETTLE_FIX,
-                    )
+                return (
+                    "perturbations",
+                    f"with its perturbations, the snake does not settle on its wheels in settle_s = "
+                    f"{self.settle_s:g} s ({exc})",
+                    _PERTURBED_SETTLE_FIX,
+                )
+            return (
+                None,
+                f"the snake does not settle on its wheels in settle_s = {self.settle_s:g} s ({exc})",
+                "keep the masses, friction, wheel radius, contact settings and timestep near their "
+                "defaults (docs/physics.md).",
+            )
+        if physical is not None:
+            a = plant.index.root_dof
+            speed = float(np.linalg.norm(plant.data.qvel[a : a + 3]))
+            if speed > MAX_SETTLED_SPEED:
+                slope = physical.floor is not None and physical.floor.slope_deg > 0.0
+                return (
+                    "perturbations.floor.slope_deg" if slope else "perturbations",
+                    f"with its perturbations, the snake still moves at {speed:.3g} m/s after settling "
+                    f"for settle_s = {self.settle_s:g} s (it slides or rolls away at rest)",
+                    _PERTURBED_SETTLE_FIX,
+                )
         return None
 
     def _perturbation_problem(self, physical, duration: float, g0, dt: float | None = None):

@@ -1,10 +1,13 @@
 """What contact physics can do to the snake that the kinematic model cannot express: the
-settings of the MuJoCo-only perturbations of a scenario's ``perturbations:`` block.
+settings of the physical perturbations of a scenario's ``perturbations:`` block.
 
 Per-wheel friction drawn from a range, payloads on named segments, a sloped or rough floor and
-pushes on a body are properties of the physical plant; they are built into the MuJoCo model
-(or applied to it during the run) by :class:`~snakectl.plants.mujoco.plant.MujocoPlant`, and a
-scenario on the kinematic plant refuses them.
+pushes on a body are properties of the physical plant, stated here as settings that any
+contact-physics plant can take (they name the snake's segments and wheels, not a simulator's
+bodies); the MuJoCo plant builds them into its model or applies them during the run
+(:class:`~snakectl.plants.mujoco.plant.MujocoPlant`), and a plant without contact physics (the
+kinematic model) refuses them. They live beside the plant interface, not inside the MuJoCo
+package, so that the layers above read them without importing a simulator.
 """
 
 from __future__ import annotations
