@@ -713,7 +713,7 @@ def test_a_rate_limit_on_the_continuous_loop_holds_at_every_stage():
     assert abs(m["z_norm_max"] - mz["z_norm_max"]) < 0.1 * mz["z_norm_max"]
 
 
-def test_sensor_noise_on_the_continuous_loop_is_drawn_at_the_instants_and_held_over_each_step():
+def test_sensor_noise_on_the_continuous_loop_is_drawn_at_the_instants_and_held_over_each_step(monkeypatch):
     """Noise sampled at the control instants: each RK4 step's four stages read the draws of its
     instant (a counting stage sees each instant four times, the last one once, and the same draw
     every time); the run is deterministic in the seed and moves with it."""
@@ -732,6 +732,9 @@ def test_sensor_noise_on_the_continuous_loop_is_drawn_at_the_instants_and_held_o
         elif state[2 * k + 1] != draws[0]:
             state[2 * k + 1] = np.nan
 
+    import snakectl.sim.record
+
+    monkeypatch.setattr(snakectl.sim.record, "CHUNK", 1000)  # 4001 steps over five chunks
     scen = continuous(duration=2.0)
     stage = Stage("sensing", count, np.empty(0), np.zeros(2 * scen.n_steps), 50.0, draws=1, stream="count")
     channel = Channel(PerturbationSpec(), scen.dt, 0, stages=[stage])
@@ -768,6 +771,51 @@ def test_sensor_noise_on_the_continuous_loop_is_drawn_at_the_instants_and_held_o
     seen = a.perturbed["measured"][:, 0] - a.g[:, 0]
     assert 0.018 < np.std(seen) < 0.022  # 40001 draws of 0.02 m
     assert not np.array_equal(a.z, a.z_measured)  # the metrics are the true snake's
+
+
+def test_a_continuous_run_with_biased_sensors_starts_the_snake_where_it_is():
+    """The sensors' bias and instant 0's noise are in what the controller reads, not in the
+    plant: the integrated snake starts at the scenario's initial pose, and the measurement of
+    every sample is the true state plus the bias (with no noise: exactly that sum)."""
+    bias = {"x": 0.05, "theta": 0.01}
+    res = run(continuous({"perturbations": {"sensor_noise": {"bias": bias}}}, duration=2.0))[0]
+    plain = run(continuous(duration=2.0))[0]
+    assert np.array_equal(res.g[0], plain.g[0]) and np.array_equal(res.phi[0], plain.phi[0])
+    seen = res.perturbed["measured"]
+    assert np.array_equal(seen[:, 0], res.g[:, 0] + 0.05)
+    assert np.array_equal(seen[:, 2], res.g[:, 2] + 0.01)
+    assert np.array_equal(seen[:, 1], res.g[:, 1]) and np.array_equal(seen[:, 3:5], res.phi)
+    assert not np.array_equal(res.g, plain.g)  # the controller acted on what it read
+
+
+def test_a_gamma_only_mismatch_on_the_continuous_loop_integrates_the_plant_apart():
+    """A law that believes another gamma* than the plant's: the loop integrates the plant's own
+    kinematics (not the law's model), which a run of the law with the plant's gamma does not."""
+    gamma = load_scenario(PAPER).spec.controller.gamma
+    wrong = run(continuous({"perturbations": {"model_mismatch": {"gamma": gamma + 0.1}}}, duration=10.0))
+    same = run(continuous(duration=10.0))
+    assert wrong[0].completed and wrong[0].perturbed is None  # no channel: nothing else recorded
+    print(
+        f"\ngamma* + 0.1 believed, t < 10 s: max ||z|| {wrong[2]['z_norm_max']:.4f} "
+        f"(agreeing {same[2]['z_norm_max']:.4f})"
+    )
+    assert wrong[2]["z_norm_max"] > 1.2 * same[2]["z_norm_max"]
+
+
+def test_a_continuous_mismatch_is_refused_for_a_form_that_states_no_geometry(monkeypatch, tmp_path):
+    """Without ContinuousForm.geometry the loop cannot tell the law's model from the plant, so a
+    mismatch would silently integrate the believed snake: validate refuses it."""
+    import dataclasses
+
+    from snakectl.control.tf.controller import TFController
+    from snakectl.io.errors import ScenarioError
+
+    original = TFController.continuous
+    monkeypatch.setattr(
+        TFController, "continuous", lambda self: dataclasses.replace(original(self), geometry=None)
+    )
+    with pytest.raises(ScenarioError, match="model_mismatch"):
+        continuous({"perturbations": {"model_mismatch": {"link_length": 0.8}}})
 
 
 def test_a_model_mismatch_on_the_continuous_loop_is_the_short_snake_under_a_1_m_law():

@@ -153,6 +153,8 @@ class CompiledController:
         object.__setattr__(self, "step", as_kernel(self.step, STEP))
         if self.error is not None:
             object.__setattr__(self, "error", as_kernel(self.error, ERROR))
+        _require_vector("params", self.params)
+        _require_vector("state", self.state)
 
     def law(self) -> tuple:
         """The ``LAW`` record of :mod:`snakectl.control.loop` (its arrays, not copies)."""
@@ -207,6 +209,20 @@ class ContinuousForm:
     def __post_init__(self):
         if self.error is not None:
             object.__setattr__(self, "error", as_kernel(self.error, ERROR))
+        _require_vector("params", self.params)
+        object.__setattr__(self, "state", np.ascontiguousarray(self.state, dtype=float).reshape(-1))
+        object.__setattr__(self, "rate_slots", np.ascontiguousarray(self.rate_slots, dtype=np.int64))
+        object.__setattr__(self, "rate_base", np.ascontiguousarray(self.rate_base, dtype=float))
+
+
+def _require_vector(name: str, a) -> None:
+    """Refuse an array a compiled loop would misread: the loops change these in place (a copy
+    would not be the controller's), and call their kernels through entry points that do not
+    check dtype, dimensions or layout (:func:`snakectl.lie.jit.entry_point`)."""
+    ok = isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 1 and a.flags.c_contiguous
+    if not ok:
+        got = f"{a.dtype} array of shape {a.shape}" if isinstance(a, np.ndarray) else type(a).__name__
+        raise TypeError(f"a compiled form's {name} must be a C-contiguous 1-D float64 array, got {got}")
 
 
 @runtime_checkable

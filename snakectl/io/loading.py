@@ -791,6 +791,18 @@ def _check_continuous(scen: Scenario):
             "every RK4 stage).",
             fix,
         )
+    mm = p.model_mismatch
+    if mm.link_length is not None or mm.gamma is not None:
+        form = scen.build_controller().continuous()
+        if form is not None and form.geometry is None:
+            raise ScenarioError(
+                path,
+                "perturbations.model_mismatch",
+                f"the {scen.spec.controller.type} controller's continuous form does not say which snake "
+                "its closed-loop ODE models (ContinuousForm.geometry), so the plant's own kinematics "
+                "cannot be integrated beside it.",
+                "use control_mode: zoh, or give the form its geometry (docs/extending.md).",
+            )
     channel = scen.channel()
     for side in () if channel is None else (channel.sensing, channel.actuation):
         for stage in side.stages:

@@ -131,7 +131,8 @@ ChunkRunner = Callable[[object], tuple[int, "Stop | None", Callable[[float], Run
 def drive_chunks(
     n: int, dt: float, prepare: ChunkPreparer, run: ChunkRunner, record_stride: int = 1, on_chunk=None
 ) -> RunResult:
-    """Run a loop chunk by chunk and keep what it records: the chunk driver of every loop.
+    """Run a loop chunk by chunk and keep what it records: the chunk driver of the zero-order-hold
+    and continuous-time loops.
 
     Parameters
     ----------

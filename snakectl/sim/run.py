@@ -102,7 +102,9 @@ def simulate(
         form = controller.continuous()
         if form is None:
             raise ValueError(f"the {controller.name} controller has no continuous-time form")
-        loop = (reference, form, controller.signals, obs.g, obs.phi, dt, n_steps)
+        # the plant starts from its true state; the controller was reset on what it read (obs)
+        g0, phi0 = meas[M_G : M_G + 3].copy(), meas[M_PHI : M_PHI + 2].copy()
+        loop = (reference, form, controller.signals, g0, phi0, dt, n_steps)
         result = run_continuous(*loop, plant_geometry=_geometry(plant), **common)
     else:
         result = run_zoh(plant, controller, reference, dt, n_steps, compiled=compiled, **common)

@@ -123,20 +123,19 @@ def run_zoh(
     every = max(1, n // 100)
 
     def prepare(k0, k1):
-        cref = chunk_of(k0, k1)
-        tns = np.zeros(k1 - k0, dtype=np.int64)
-        if loop is not None:
-            return (k0, k1, cref, tns, *loop.chunk(cref, k0, k1 == n))
-        state = np.full((k1 - k0, STATE_SIZE), np.nan)
-        ctrl = np.full((k1 - k0, width), np.nan)
-        pert = None if channel is None else _perturbed_buffers(k1 - k0, controller)
-        return (k0, k1, cref, tns, None, state, ctrl, pert)
+        return k0, k1, chunk_of(k0, k1)
 
     def run(chunk):
-        k0, k1, cref, tns, record, state, ctrl, pert = chunk
-        if record is not None:
+        # the records (the channel's draws among them) are made here, in the loop's time
+        k0, k1, cref = chunk
+        tns = np.zeros(k1 - k0, dtype=np.int64)
+        if loop is not None:
+            record, state, ctrl, pert = loop.chunk(cref, k0, k1 == n)
             m, why = run_chunk(plant, record, tns, k0, n, progress)
         else:
+            state = np.full((k1 - k0, STATE_SIZE), np.nan)
+            ctrl = np.full((k1 - k0, width), np.nan)
+            pert = None if channel is None else _perturbed_buffers(k1 - k0, controller)
             bufs = (state, ctrl, tns, pert)
             m, why = _run_python(
                 plant, controller, cref, dt, stop, bufs, (k0, n, k1 == n), progress, every, channel
