@@ -19,7 +19,7 @@ from snakectl.core.stop import Stop
 from snakectl.envs.policies import as_policy, dm_environment, is_gymnasium
 from snakectl.io.run import RunOutcome, run_scenario
 from snakectl.plants.base import M_G, M_PHI, STATE_SIZE
-from snakectl.sim.record import Recorder
+from snakectl.sim.record import drive_chunks
 from snakectl.sim.result import RunResult
 from snakectl.sim.stop import interrupted_stop, non_finite_stop, shape_stop
 
@@ -58,20 +58,22 @@ class EpisodeLoop:
         if on_phase is not None:
             on_phase("loop")
         n = task.n_steps
-        recorder = Recorder(record_stride, n)
         meas = env.physics.measurement()
         initial = {"g0": meas[M_G : M_G + 3].tolist(), "phi0": meas[M_PHI : M_PHI + 2].tolist()}
         self._return, self._actions, self._every = 0.0, 0, max(1, n // 100)
-        why, k0, wall = None, 0, 0.0
         heard = len(signals.received())
-        while k0 < n and why is None:
+
+        def prepare(k0, k1):
             cref, _ = task.samples()  # the chunk of instants from k0, as the native loop's
+            return k0, cref
+
+        def run(chunk):
+            k0, cref = chunk
             m = cref.t.size
             state = np.full((m, STATE_SIZE), np.nan)
             ctrl = np.full((m, self.policy.signals.size), np.nan)
             tns = np.zeros(m, dtype=np.int64)
             pert = self._perturbed_buffers(m)
-            w0 = time.perf_counter()
             self._i = 0
             try:
                 done, why = self._chunk(cref, k0, n, state, ctrl, tns, progress, pert)
@@ -81,24 +83,25 @@ class EpisodeLoop:
                 if not signals.arrived_since(heard):
                     raise
                 done, why = self._i, interrupted_stop(float(cref.t[self._i]))
-            wall += time.perf_counter() - w0
-            if done > 0:
-                chunk = RunResult.from_buffers(
-                    cref, state, ctrl, self.policy.signals, tns, done, why, wall, perturbed=pert
-                )
-                with signals.atomic():  # the sinks fold a chunk whole, or a signal waits for them
-                    recorder(k0, chunk)
-                    if on_chunk is not None:
-                        on_chunk(k0, chunk)
-            k0 += done
-        self.facts = {
-            "policy": self.policy.name,
-            "seed": task.episode_seed,
-            **self.policy.facts(),
-            "return": self._return,
-            "actions": self._actions,
-        }
-        result = recorder.result(why, wall)  # re-raises an interrupt that came before any sample
+            layout = self.policy.signals
+            return (
+                done,
+                why,
+                lambda wall: RunResult.from_buffers(
+                    cref, state, ctrl, layout, tns, done, why, wall, perturbed=pert
+                ),
+            )
+
+        try:
+            result = drive_chunks(n, task.dt, prepare, run, record_stride, on_chunk)
+        finally:
+            self.facts = {
+                "policy": self.policy.name,
+                "seed": task.episode_seed,
+                **self.policy.facts(),
+                "return": self._return,
+                "actions": self._actions,
+            }
         return result, {**initial, **self.policy.initial}, env.physics.plant, self.policy.controller()
 
     def _perturbed_buffers(self, m: int) -> dict | None:

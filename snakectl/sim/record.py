@@ -132,7 +132,7 @@ def drive_chunks(
     n: int, dt: float, prepare: ChunkPreparer, run: ChunkRunner, record_stride: int = 1, on_chunk=None
 ) -> RunResult:
     """Run a loop chunk by chunk and keep what it records: the chunk driver of the zero-order-hold
-    and continuous-time loops.
+    and continuous-time loops and of an environment's recorded episode.
 
     Parameters
     ----------
