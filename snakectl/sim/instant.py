@@ -25,16 +25,12 @@ from __future__ import annotations
 
 import math
 
-from numba import types
-
 from snakectl.control.base import CMD
-from snakectl.control.loop import INSTANT, RECORD_PERTURBED, RECORD_Z_TRUE, SIDE
+from snakectl.control.loop import INSTANT, RECORD_PERTURBED, RECORD_Z_TRUE
 from snakectl.core.stop import Status
 from snakectl.kinematics.snake import near_singular
 from snakectl.lie.jit import jit_inline, jit_signature
 from snakectl.plants.base import M_PHI
-
-_V = types.float64[::1]
 
 
 @jit_inline
@@ -47,10 +43,14 @@ def apply_side(side, k, j, x):
         stages[i](k, params[i], states[i], draws[i][j], x)
 
 
-@jit_signature(types.void(SIDE, types.int64, types.int64, _V))
 def run_side(side, k, j, x):
-    """:func:`apply_side` for a caller in Python (a loop whose controller is not compiled)."""
-    apply_side(side, k, j, x)
+    """:func:`apply_side` for a caller in Python (a loop whose controller is not compiled): the
+    same stage kernels in the same order, each called from Python. Handing the whole record to one
+    compiled call would cost more than the stages: numba types (or unboxes) its six first-class
+    functions and eighteen arrays at every call, about a millisecond."""
+    n, stages, params, states, draws = side
+    for i in range(n):
+        stages[i](k, params[i], states[i], draws[i][j], x)
 
 
 @jit_signature(INSTANT)
