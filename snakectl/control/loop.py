@@ -107,6 +107,12 @@ def no_error(meas, g_r, eta_r, params, state, y, z_out):
     z_out[:] = np.nan
 
 
+def identity_side() -> tuple:
+    """The ``SIDE`` record of a side without stages: what an unperturbed loop passes."""
+    empty, no_draws = np.empty(0), np.empty((0, 0))
+    return (0, (identity_stage,) * N_SLOTS, (empty,) * N_SLOTS, (empty,) * N_SLOTS, (no_draws,) * N_SLOTS)
+
+
 def as_kernel(fn, signature):
     """``fn`` (a numba dispatcher, or a plain function) as a kernel compiled for ``signature``,
     which a compiled loop can take as a first-class function: ``fn`` itself if it was compiled
@@ -138,6 +144,7 @@ __all__ = [
     "STEP",
     "WORK",
     "as_kernel",
+    "identity_side",
     "identity_stage",
     "no_error",
 ]

@@ -18,7 +18,7 @@ import numpy as np
 from numba import types
 
 from snakectl.control.base import CMD, CONTINUOUS_PROJECT, CONTINUOUS_RHS, ContinuousForm
-from snakectl.control.loop import ERROR, N_SLOTS, SIDE, identity_stage, no_error
+from snakectl.control.loop import ERROR, SIDE, identity_side, no_error
 from snakectl.core import signals as stop_signals
 from snakectl.core.stop import Status, StopReason
 from snakectl.kinematics.snake import det_A_phi, near_singular
@@ -355,16 +355,11 @@ def _kernel_stop(code: Status, k0: int, k: int, dt: float, margin: float) -> Sto
     return None
 
 
-def _empty_side():
-    return (0, (identity_stage,) * N_SLOTS, (_EMPTY,) * N_SLOTS, (_EMPTY,) * N_SLOTS, (_NO_DRAWS,) * N_SLOTS)
-
-
-_EMPTY = np.empty(0)
 _NO_DRAWS = np.empty((0, 0))
 _NONE = (
     0,
-    _empty_side(),
-    _empty_side(),
+    identity_side(),
+    identity_side(),
     np.empty(0),
     no_error,
     (_NO_DRAWS, _NO_DRAWS, _NO_DRAWS),
@@ -383,7 +378,7 @@ def _perturbation(channel, geometry, form, signals, k0: int, m: int) -> tuple[tu
     error = no_error if form.error is None else form.error
     geo = np.array([float(geometry[0]), float(geometry[1])])
     if channel is None:
-        side = _empty_side()
+        side = identity_side()
         return (1, side, side, geo, error, (_NO_DRAWS, _NO_DRAWS, _NO_DRAWS), work), None
     sensing, actuation = channel.records(k0, m)
     buffers = {"measured": np.full((m, STATE_SIZE), np.nan), "applied": np.full((m, 2), np.nan)}

@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from snakectl.control.base import CMD, Controller, Observation
-from snakectl.control.loop import N_SLOTS, RECORD_PERTURBED, RECORD_Z_TRUE, identity_stage
+from snakectl.control.loop import RECORD_PERTURBED, RECORD_Z_TRUE, identity_side
 from snakectl.core import signals
 from snakectl.core.stop import Status, near_singular_stop
 from snakectl.plants.base import M_G, M_PHI, M_PHI_DOT, STATE_SIZE, Plant, PlantError
@@ -218,17 +218,7 @@ class CompiledLoop:
             self.flags |= RECORD_PERTURBED
             if "z" in signals:
                 self.flags |= RECORD_Z_TRUE
-        self._null = None
-
-    def _null_channel(self, m: int) -> tuple:
-        side = (
-            0,
-            (identity_stage,) * N_SLOTS,
-            (_EMPTY,) * N_SLOTS,
-            (_EMPTY,) * N_SLOTS,
-            (_NO_DRAWS,) * N_SLOTS,
-        )
-        return (side, side)
+        self._null = (identity_side(), identity_side())
 
     def chunk(self, ref: ReferenceSamples, k0: int, final: bool):
         """The record of the chunk of instants k0 .. k0 + m - 1 (m the samples of ``ref``) and its
@@ -245,12 +235,7 @@ class CompiledLoop:
         measured = np.full((rows, STATE_SIZE), np.nan)
         applied = np.full((rows, 2), np.nan)
         z_true = np.full((m if self.flags & RECORD_Z_TRUE else 0, 5), np.nan)
-        if self.channel is None:
-            if self._null is None:
-                self._null = self._null_channel(m)
-            chan = self._null
-        else:
-            chan = self.channel.records(k0, m)
+        chan = self._null if self.channel is None else self.channel.records(k0, m)
         sc = (self.dt, self.margin, m if final else m + 1, int(k0), self.flags)
         record = (self.law, r, chan, (state, ctrl, measured, applied, z_true), self.work, sc)
         pert = None
@@ -259,10 +244,6 @@ class CompiledLoop:
             if "z" in self.signals:
                 pert["z_true"] = z_true
         return record, state, ctrl, pert
-
-
-_EMPTY = np.empty(0)
-_NO_DRAWS = np.empty((0, 0))
 
 
 def _perturbed_buffers(m: int, controller) -> dict:
